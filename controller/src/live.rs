@@ -1,0 +1,301 @@
+//! The live controller: wait for a state, compute τ, publish it with the timestamps
+//! of DESIGN.md §5, publish telemetry, and keep the figures of the run.
+
+use std::time::Duration;
+
+use nalgebra::SVector;
+use shared::args::{CommonArgs, WaitMode};
+use shared::clock::now_ns;
+use shared::error::{HiloError, Result};
+use shared::histogram::LatencyHistogram;
+use shared::messages::{
+    flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, MAX_PARAMS,
+};
+use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
+use shared::params::RobotParams;
+use shared::report::{write_json, ControllerReport, Estimates};
+use shared::scenario::{ControllerKind, Scenario};
+use shared::session::{self, Listen, Notif, Pub, Session, Sub};
+use shared::signals;
+
+use crate::fl_pd::FlPd;
+use crate::law::{ControlLaw, LawInput};
+use crate::tracking::TrackingWindow;
+use crate::trajectory::JointTrajectory;
+
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct LiveArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Keep running after the plant's final state (wait for the next plant run).
+    #[arg(long)]
+    pub stay: bool,
+}
+
+pub fn run(args: &LiveArgs) -> Result<()> {
+    let sc = args.common.load_scenario()?;
+    signals::install();
+    let traj = JointTrajectory::from_config(&sc.trajectory, sc.q0);
+    let c = &sc.controller;
+    match (sc.robot.clone(), c.kind) {
+        (RobotParams::Planar4(p), ControllerKind::FlPd) => {
+            let m = Planar4::new(p);
+            run_with(m.clone(), FlPd::new(m, c.kp, c.kd, traj), &sc, args)
+        }
+        (RobotParams::Quanser4(p), ControllerKind::FlPd) => {
+            let m = Quanser4::new(p);
+            run_with(m.clone(), FlPd::new(m, c.kp, c.kd, traj), &sc, args)
+        }
+    }
+}
+
+struct Ports {
+    state: Sub<StateMsg>,
+    torque: Pub<TorqueMsg>,
+    telemetry: Pub<TelemetryMsg>,
+    stats: Pub<StatsMsg>,
+    torque_notify: Notif,
+    state_listen: Option<Listen>,
+}
+
+fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
+    let n = |leaf: &str| session::service_name(&sess.name, leaf);
+    let state_svc = sess.state()?;
+    let torque_svc = sess.torque()?;
+    let tel_svc = sess.telemetry()?;
+    let stats_svc = sess.stats()?;
+    let state_ev = sess.state_event()?;
+    let torque_ev = sess.torque_event()?;
+    Ok(Ports {
+        state: session::subscriber(&state_svc, &n("state"), 4)?,
+        torque: session::publisher(&torque_svc, &n("torque"))?,
+        telemetry: session::publisher(&tel_svc, &n("telemetry"))?,
+        stats: session::publisher(&stats_svc, &n("stats"))?,
+        torque_notify: torque_ev
+            .notifier_builder()
+            .create()
+            .map_err(|e| HiloError::ipc(n("torque"), format!("notifier: {e:?}")))?,
+        state_listen: match wait {
+            WaitMode::Event => Some(
+                state_ev
+                    .listener_builder()
+                    .create()
+                    .map_err(|e| HiloError::ipc(n("state"), format!("listener: {e:?}")))?,
+            ),
+            WaitMode::Spin => None,
+        },
+    })
+}
+
+/// Wait for the newest state sample, or `None` when asked to stop.
+fn next_state(ports: &Ports) -> Result<Option<StateMsg>> {
+    let mut spins: u32 = 0;
+    loop {
+        let mut newest: Option<StateMsg> = None;
+        // Drain: if we fell behind, answer the newest state, not a stale one.
+        while let Some(s) = ports
+            .state
+            .receive()
+            .map_err(|e| HiloError::ipc("state", format!("receive: {e:?}")))?
+        {
+            newest = Some(*s);
+        }
+        if newest.is_some() {
+            return Ok(newest);
+        }
+        match &ports.state_listen {
+            Some(l) => {
+                let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
+                if signals::stop_requested() {
+                    return Ok(None);
+                }
+            }
+            None => {
+                std::hint::spin_loop();
+                spins = spins.wrapping_add(1);
+                // Check the stop flag now and then (an atomic load: cheap, no syscall).
+                if spins % 1024 == 0 && signals::stop_requested() {
+                    return Ok(None);
+                }
+            }
+        }
+    }
+}
+
+fn run_with<R, L, const TD: usize, const NP: usize>(
+    model: R,
+    mut law: L,
+    sc: &Scenario,
+    args: &LiveArgs,
+) -> Result<()>
+where
+    R: RobotModel<TD, NP>,
+    L: ControlLaw,
+{
+    let common = &args.common;
+    let sess = Session::join(&common.session, "controller")?;
+    let ports = open_ports(&sess, common.wait)?;
+    shared::realtime::apply("controller", common.cpu, common.fifo, common.mlock);
+    let controller_id = now_ns();
+    eprintln!(
+        "controller: session `{}`, {} on {}, waiting for the plant",
+        sess.name,
+        law.name(),
+        model.name()
+    );
+
+    // Everything the loop touches is allocated here.
+    let mut compute = LatencyHistogram::new();
+    let window_s = 2.0f64.min(sc.run.duration_s / 2.0).max(2.0);
+    let mut tracking = TrackingWindow::new(sc.run.rate_hz, window_s);
+    let mut tel = TelemetryMsg::zeroed();
+    tel.task_dim = TD as u32;
+    let mut stats_msg = StatsMsg::zeroed(role::CONTROLLER);
+    let mut last: Option<TorqueMsg> = None;
+    let mut cycles: u64 = 0;
+    let mut resent: u64 = 0;
+    let mut last_stats = now_ns();
+    let mut run_id: u64 = 0;
+
+    while let Some(s) = next_state(&ports)? {
+        let t_recv = now_ns();
+        if s.flags & flags::FINAL != 0 {
+            if args.stay {
+                last = None;
+                continue;
+            }
+            break;
+        }
+        if s.run_id != run_id {
+            if run_id != 0 {
+                eprintln!("controller: a new plant run started; following it");
+            }
+            run_id = s.run_id;
+            last = None;
+        }
+        // The plant re-sends a state while it waits: answer it again, identically.
+        if let Some(prev) = last {
+            if prev.seq == s.seq && prev.run_id == s.run_id {
+                let mut again = prev;
+                again.t_state_pub_ns = s.t_pub_ns;
+                session::send(&ports.torque, again)?;
+                let _ = ports.torque_notify.notify();
+                resent += 1;
+                continue;
+            }
+        }
+        let input = LawInput {
+            t: s.t_sim,
+            q: Vec4::from(s.q),
+            qd: Vec4::from(s.qd),
+            f_ext: s.f_ext,
+        };
+
+        // The performance-critical part, and the only part the compute time covers.
+        let c0 = now_ns();
+        let tau = law.update(&input);
+        let c1 = now_ns();
+
+        let msg = TorqueMsg {
+            seq: s.seq,
+            run_id: s.run_id,
+            t_state_pub_ns: s.t_pub_ns,
+            t_recv_ns: t_recv,
+            t_compute_start_ns: c0,
+            t_compute_end_ns: c1,
+            tau: tau.into(),
+            controller_id,
+        };
+        session::send(&ports.torque, msg)?;
+        let _ = ports.torque_notify.notify();
+        last = Some(msg);
+        cycles += 1;
+        compute.record(c1 - c0);
+
+        // Telemetry (after the torque is out: never delays the plant).
+        fill_telemetry(&mut tel, &model, &law, &input, s.seq, c1 - c0);
+        let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
+        tracking.push(&tel.joint_err, task_err);
+        let _ = session::send(&ports.telemetry, tel);
+
+        if c1 - last_stats >= 1_000_000_000 {
+            last_stats = c1;
+            stats_msg.t_ns = c1;
+            stats_msg.cycles = cycles;
+            stats_msg.hist[stat::COMPUTE] = compute.summary().into();
+            let _ = session::send(&ports.stats, stats_msg);
+        }
+    }
+
+    let theta_true: Vec<f64> = model.theta().iter().copied().collect();
+    let theta_hat: Vec<f64> = law.theta_hat().to_vec();
+    let rel_err_final = if theta_hat.len() == theta_true.len() && !theta_hat.is_empty() {
+        let num: f64 = theta_hat
+            .iter()
+            .zip(&theta_true)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let den: f64 = theta_true.iter().map(|b| b * b).sum::<f64>().sqrt();
+        num / den
+    } else {
+        0.0
+    };
+    let report = ControllerReport {
+        controller: law.name().into(),
+        cycles,
+        resent,
+        compute_ns: compute.summary(),
+        tracking: tracking.summary(),
+        estimates: Estimates {
+            theta_true,
+            theta_hat_final: theta_hat,
+            rel_err_final,
+        },
+    };
+    eprintln!(
+        "controller: done: {} cycles, compute p50 {} p99 {}, joint RMS error {:.3e} rad over the last {:.1} s",
+        cycles,
+        shared::histogram::fmt_ns(report.compute_ns.p50),
+        shared::histogram::fmt_ns(report.compute_ns.p99),
+        report.tracking.rms_joint_rad,
+        report.tracking.window_s
+    );
+    if let Some(path) = &common.report {
+        write_json(path, &report)
+            .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;
+    }
+    Ok(())
+}
+
+fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
+    tel: &mut TelemetryMsg,
+    model: &R,
+    law: &L,
+    x: &LawInput,
+    seq: u64,
+    compute_ns: u64,
+) where
+    R: RobotModel<TD, NP>,
+    L: ControlLaw,
+{
+    tel.seq = seq;
+    tel.t_sim = x.t;
+    tel.compute_ns = compute_ns;
+    let qd = law.q_des();
+    let e = qd - x.q;
+    tel.q_des = qd.into();
+    tel.joint_err = e.into();
+    let xe = model.forward_kinematics(&x.q);
+    let xd = model.forward_kinematics(&qd);
+    for i in 0..TD.min(3) {
+        tel.x[i] = xe[i];
+        tel.x_des[i] = xd[i];
+        tel.task_err[i] = xd[i] - xe[i];
+    }
+    tel.manipulability = shared::model::manipulability(&model.jacobian(&x.q));
+    let th = law.theta_hat();
+    tel.n_theta = th.len().min(MAX_PARAMS) as u32;
+    tel.theta_hat[..tel.n_theta as usize].copy_from_slice(&th[..tel.n_theta as usize]);
+    tel.theta_hat_dot_norm = law.theta_hat_dot_norm();
+}

@@ -1,0 +1,3 @@
+fn main() {
+    std::process::exit(monitor::cli::main_from_args(std::env::args_os().skip(1)));
+}

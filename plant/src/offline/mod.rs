@@ -1,0 +1,4 @@
+//! Offline tools: no IPC, just the model (`plant dynamics`, `plant simulate`).
+
+pub mod dynamics;
+pub mod simulate;

@@ -1,0 +1,114 @@
+//! Command-line options every role shares (and the launcher forwards), and how they
+//! override the scenario.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use crate::error::{HiloError, Result};
+use crate::scenario::Scenario;
+use crate::session::validate_session_name;
+
+/// How a process waits for its peer's message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Default)]
+pub enum WaitMode {
+    /// Busy-poll: lowest latency, takes a whole core.
+    #[default]
+    Spin,
+    /// Block on an iceoryx2 event (≈ 20–90 µs wake-up on a VM), leaves the core free.
+    Event,
+}
+
+impl WaitMode {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            WaitMode::Spin => "spin",
+            WaitMode::Event => "event",
+        }
+    }
+}
+
+#[derive(Args, Clone, Debug, Default)]
+pub struct CommonArgs {
+    /// Scenario file (TOML). Default: the built-in `fl-pd` scenario.
+    #[arg(value_name = "SCENARIO.toml")]
+    pub scenario: Option<PathBuf>,
+    /// Session name: loops in different sessions never see each other.
+    #[arg(long, default_value = "default")]
+    pub session: String,
+    /// Override the scenario's run length, s.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Override the scenario's loop rate, Hz.
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// No pacing: the plant waits for every torque (deterministic, as fast as possible).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// How to wait for the peer's message.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Pin this process to CPU N.
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
+    /// Run with SCHED_FIFO at this priority (1–99) where permitted.
+    #[arg(long, value_name = "PRIO")]
+    pub fifo: Option<i32>,
+    /// Lock memory (mlockall) so the loop never page-faults.
+    #[arg(long)]
+    pub mlock: bool,
+    /// Write this process's final report (JSON) here.
+    #[arg(long, value_name = "PATH")]
+    pub report: Option<PathBuf>,
+}
+
+impl CommonArgs {
+    /// Validate the options and load the scenario with the overrides applied.
+    pub fn load_scenario(&self) -> Result<Scenario> {
+        validate_session_name(&self.session)?;
+        let mut s = Scenario::load(self.scenario.as_deref())?;
+        if let Some(d) = self.duration {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(HiloError::Usage(format!(
+                    "--duration {d}: must be a number of seconds > 0"
+                )));
+            }
+            s.run.duration_s = d;
+        }
+        if let Some(r) = self.rate {
+            if !(r.is_finite() && r > 0.0 && r <= 100_000.0) {
+                return Err(HiloError::Usage(format!(
+                    "--rate {r}: must be > 0 and ≤ 100000 Hz"
+                )));
+            }
+            s.run.rate_hz = r;
+        }
+        if self.lockstep {
+            s.run.lockstep = true;
+        }
+        Ok(s)
+    }
+
+    /// The options as arguments again (the launcher forwards them to each role).
+    pub fn to_args(&self) -> Vec<String> {
+        let mut a = Vec::new();
+        if let Some(p) = &self.scenario {
+            a.push(p.display().to_string());
+        }
+        a.push(format!("--session={}", self.session));
+        if let Some(d) = self.duration {
+            a.push(format!("--duration={d}"));
+        }
+        if let Some(r) = self.rate {
+            a.push(format!("--rate={r}"));
+        }
+        if self.lockstep {
+            a.push("--lockstep".into());
+        }
+        a.push(format!("--wait={}", self.wait.as_str()));
+        if self.mlock {
+            a.push("--mlock".into());
+        }
+        a
+    }
+}

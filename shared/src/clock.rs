@@ -1,0 +1,90 @@
+//! `CLOCK_MONOTONIC` time in nanoseconds, shared by all processes on one host
+//! (DESIGN.md §3: never the wall clock on the wire), and absolute-deadline sleeping.
+
+/// Nanoseconds since an arbitrary boot-time origin, identical across processes.
+#[inline]
+pub fn now_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleep until the absolute monotonic time `t_ns` (no drift from relative sleeps).
+/// Returns immediately if `t_ns` is in the past. Retries on EINTR.
+pub fn sleep_until_ns(t_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (t_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (t_ns % 1_000_000_000) as libc::c_long,
+    };
+    loop {
+        // SAFETY: valid timespec pointer; a null remainder is allowed with TIMER_ABSTIME.
+        let rc = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
+        };
+        if rc != libc::EINTR {
+            return;
+        }
+    }
+}
+
+/// Sleep until shortly before `t_ns` (by `margin_ns`), then spin until `t_ns`.
+/// The sleep absorbs most of the wait cheaply; the spin removes the wake-up latency
+/// of the scheduler from the deadline. Returns the wake time (first read ≥ t_ns).
+pub fn sleep_then_spin_until(t_ns: u64, margin_ns: u64) -> u64 {
+    if t_ns > margin_ns {
+        let coarse = t_ns - margin_ns;
+        if now_ns() < coarse {
+            sleep_until_ns(coarse);
+        }
+    }
+    loop {
+        let n = now_ns();
+        if n >= t_ns {
+            return n;
+        }
+        std::hint::spin_loop();
+    }
+}
+
+/// Total steal time of all CPUs in nanoseconds from /proc/stat (the VM's hypervisor
+/// took the vCPU away). `None` where /proc/stat is unreadable.
+pub fn steal_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = text.lines().find(|l| l.starts_with("cpu "))?;
+    // cpu user nice system idle iowait irq softirq steal ...
+    let steal_ticks: u64 = line.split_whitespace().nth(8)?.parse().ok()?;
+    // SAFETY: sysconf is always safe to call.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    let hz = if hz > 0 { hz as u64 } else { 100 };
+    Some(steal_ticks * 1_000_000_000 / hz)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn monotonic_and_absolute_sleep_reaches_deadline() {
+        let a = now_ns();
+        let b = now_ns();
+        assert!(b >= a);
+        let target = now_ns() + 2_000_000;
+        sleep_until_ns(target);
+        assert!(
+            now_ns() >= target,
+            "absolute sleep woke before its deadline"
+        );
+        let target = now_ns() + 1_000_000;
+        let w = sleep_then_spin_until(target, 200_000);
+        assert!(w >= target);
+    }
+}

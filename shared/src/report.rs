@@ -1,0 +1,127 @@
+//! What each role writes at exit (`--report PATH`) and the run summary the launcher
+//! assembles from them (`hilo run --summary PATH`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::histogram::Summary;
+
+/// The plant's authoritative loop figures (it sees both ends of the round trip).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PlantReport {
+    pub mode: String,
+    pub rate_hz: f64,
+    /// Integrated control periods.
+    pub cycles: u64,
+    /// Cycles whose torque arrived in time, valid, for the current seq.
+    pub answered_cycles: u64,
+    pub deadline_misses: u64,
+    pub fallback_cycles: u64,
+    /// Torques refused: NaN/Inf or beyond the limit.
+    pub rejected_torques: u64,
+    /// Torques for an older seq (arrived after their deadline) or another run.
+    pub stale_torques: u64,
+    /// Torques for the current seq that arrived after one was already taken.
+    pub duplicate_torques: u64,
+    /// Plant wake-ups ≥ 10 ms late: the VM took the vCPU away (or worse).
+    pub stalls: u64,
+    /// Steal time of the whole machine during the run (from /proc/stat), ns.
+    pub steal_ns: u64,
+    pub t_sim: f64,
+    pub wall_s: f64,
+    pub final_q: [f64; 4],
+    pub final_qd: [f64; 4],
+    pub round_trip_ns: Summary,
+    pub transport_out_ns: Summary,
+    pub compute_ns: Summary,
+    pub transport_back_ns: Summary,
+    pub wake_latency_ns: Summary,
+    pub period_jitter_ns: Summary,
+    pub interrupted: bool,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Tracking {
+    /// √(mean ‖q_d − q‖²) over the window, rad.
+    pub rms_joint_rad: f64,
+    /// max |q_d,i − q_i| over the window, rad.
+    pub max_joint_rad: f64,
+    /// √(mean ‖x_d − x‖²) over the window, m.
+    pub rms_task_m: f64,
+    /// ‖x_d − x‖ at the last cycle, m.
+    pub final_task_m: f64,
+    /// Length of the window the figures cover, s.
+    pub window_s: f64,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Estimates {
+    pub theta_true: Vec<f64>,
+    pub theta_hat_final: Vec<f64>,
+    /// ‖Θ̂ − Θ‖ / ‖Θ‖ at the end.
+    pub rel_err_final: f64,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct ControllerReport {
+    pub controller: String,
+    /// States answered (each exactly once).
+    pub cycles: u64,
+    /// Repeated states answered again from the cache (plant re-sent while waiting).
+    pub resent: u64,
+    pub compute_ns: Summary,
+    pub tracking: Tracking,
+    pub estimates: Estimates,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct MonitorReport {
+    pub states_received: u64,
+    pub torques_received: u64,
+    pub telemetry_received: u64,
+    /// Samples the monitor missed (sequence gaps); the loop never waited for it.
+    pub lost_samples: u64,
+}
+
+/// The run summary (`hilo run --summary PATH`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RunSummary {
+    pub scenario: String,
+    pub robot: String,
+    pub controller: String,
+    pub mode: String,
+    pub wait: String,
+    pub session: String,
+    pub rate_hz: f64,
+    pub duration_s: f64,
+    pub cycles: u64,
+    pub answered_cycles: u64,
+    pub deadline_misses: u64,
+    pub fallback_cycles: u64,
+    pub rejected_torques: u64,
+    pub stale_torques: u64,
+    pub duplicate_torques: u64,
+    pub lost_samples: u64,
+    pub stalls: u64,
+    pub steal_ns: u64,
+    pub wall_s: f64,
+    pub round_trip_ns: Summary,
+    pub transport_out_ns: Summary,
+    pub compute_ns: Summary,
+    pub transport_back_ns: Summary,
+    pub wake_latency_ns: Summary,
+    pub period_jitter_ns: Summary,
+    pub tracking: Tracking,
+    pub estimates: Estimates,
+    pub final_q: [f64; 4],
+    pub interrupted: bool,
+    /// Set when a role failed; names it and says why.
+    pub failure: Option<String>,
+}
+
+/// Write any report as pretty JSON (atomically: temp file then rename).
+pub fn write_json<T: Serialize>(path: &std::path::Path, value: &T) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text + "\n")?;
+    std::fs::rename(&tmp, path)
+}

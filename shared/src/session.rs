@@ -1,0 +1,290 @@
+//! Sessions: one iceoryx2 prefix per session so several loops on one host never see
+//! each other, the service names under it, identical service settings for every
+//! process, and clean-up of the session's dead nodes at start-up.
+
+use std::time::Duration;
+
+use iceoryx2::node::NodeState;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use crate::error::{HiloError, Result};
+use crate::messages::{PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+
+pub type Svc = ipc::Service;
+pub type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
+pub type Pub<T> = Publisher<Svc, T, ()>;
+pub type Sub<T> = Subscriber<Svc, T, ()>;
+pub type EventSvc = event::PortFactory<Svc>;
+pub type Notif = Notifier<Svc>;
+pub type Listen = Listener<Svc>;
+
+/// Queue depth a monitor may ask for on every pub-sub service. The loop never waits
+/// for it: queues overflow safely (oldest sample dropped), gaps show in the seq.
+pub const MONITOR_BUFFER: usize = 1024;
+/// Enough subscribers for the controller plus 16 monitors plus a spare.
+const MAX_SUBSCRIBERS: usize = 24;
+/// A restarted process may meet its dead predecessor's port before clean-up.
+const MAX_PUBLISHERS: usize = 4;
+const MAX_NODES: usize = 48;
+
+/// A validated session name: 1–32 of `[A-Za-z0-9_-]`.
+pub fn validate_session_name(name: &str) -> Result<()> {
+    let ok = !name.is_empty()
+        && name.len() <= 32
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+    if ok {
+        Ok(())
+    } else {
+        Err(HiloError::Usage(format!(
+            "invalid session name `{name}`: use 1-32 characters from A-Z a-z 0-9 _ -"
+        )))
+    }
+}
+
+/// The iceoryx2 configuration of one session (its own file prefix).
+pub fn session_config(session: &str) -> Result<Config> {
+    validate_session_name(session)?;
+    let mut cfg = Config::default();
+    let prefix = format!("hilo_{session}_");
+    cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| {
+        HiloError::Usage(format!(
+            "session `{session}`: not usable as a file prefix ({e:?})"
+        ))
+    })?;
+    Ok(cfg)
+}
+
+/// Service names, all under `hilo/<session>/`.
+pub fn service_name(session: &str, leaf: &str) -> String {
+    format!("hilo/{session}/{leaf}")
+}
+
+/// What a start-up clean-up found.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct CleanupReport {
+    pub alive: usize,
+    pub dead_removed: usize,
+    pub dead_failed: usize,
+}
+
+/// Remove the resources of this session's dead nodes (processes that were killed).
+/// iceoryx2 also does this on node creation by default; doing it explicitly first
+/// lets us report it and avoids the "port of a dead node still counted" gap.
+pub fn cleanup_dead_nodes(cfg: &Config) -> CleanupReport {
+    let mut report = CleanupReport::default();
+    let _ = Node::<Svc>::list(cfg, |state| {
+        match state {
+            NodeState::Alive(_) => report.alive += 1,
+            NodeState::Dead(view) => match view.try_remove_stale_resources() {
+                Ok(()) => report.dead_removed += 1,
+                Err(_) => report.dead_failed += 1,
+            },
+            NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
+        }
+        CallbackProgression::Continue
+    });
+    report
+}
+
+/// One process's membership in a session: its node and the service factories.
+pub struct Session {
+    pub name: String,
+    pub cfg: Config,
+    pub node: Node<Svc>,
+}
+
+impl Session {
+    /// Join `session` as `role` (e.g. `plant`): clean up dead nodes, create the node.
+    /// Signals are handled by hilo itself (see `signals`), not by iceoryx2.
+    pub fn join(session: &str, role: &str) -> Result<Session> {
+        set_log_level_from_env_or(LogLevel::Error);
+        let cfg = session_config(session)?;
+        let cleaned = cleanup_dead_nodes(&cfg);
+        if cleaned.dead_removed > 0 || cleaned.dead_failed > 0 {
+            eprintln!(
+                "{role}: session `{session}`: removed stale resources of {} dead node(s){}",
+                cleaned.dead_removed,
+                if cleaned.dead_failed > 0 {
+                    format!(", {} could not be removed", cleaned.dead_failed)
+                } else {
+                    String::new()
+                }
+            );
+        }
+        let node_name = format!("hilo-{role}");
+        let node = NodeBuilder::new()
+            .name(
+                &node_name
+                    .as_str()
+                    .try_into()
+                    .map_err(|e| HiloError::Usage(format!("node name: {e:?}")))?,
+            )
+            .config(&cfg)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Svc>()
+            .map_err(|e| HiloError::ipc(format!("node {node_name}"), format!("{e:?}")))?;
+        Ok(Session {
+            name: session.to_string(),
+            cfg,
+            node,
+        })
+    }
+
+    fn pubsub<T>(&self, leaf: &str, history: usize) -> Result<PubSub<T>>
+    where
+        T: std::fmt::Debug + ZeroCopySend,
+    {
+        let name = service_name(&self.name, leaf);
+        let svc_name: ServiceName = name
+            .as_str()
+            .try_into()
+            .map_err(|e| HiloError::ipc(&name, format!("{e:?}")))?;
+        let type_name = unsafe { <T as ZeroCopySend>::type_name() };
+        // Every process opens with exactly these settings, so open never asks for more
+        // than the creator configured.
+        let mut last_err = None;
+        for _ in 0..3 {
+            match self
+                .node
+                .service_builder(&svc_name)
+                .publish_subscribe::<T>()
+                .max_publishers(MAX_PUBLISHERS)
+                .max_subscribers(MAX_SUBSCRIBERS)
+                .max_nodes(MAX_NODES)
+                .history_size(history)
+                .subscriber_max_buffer_size(MONITOR_BUFFER)
+                .subscriber_max_borrowed_samples(2)
+                .enable_safe_overflow(true)
+                .open_or_create()
+            {
+                Ok(f) => return Ok(f),
+                Err(e) => {
+                    let text = format!("{e:?}");
+                    if text.contains("IncompatibleTypes") {
+                        return Err(HiloError::ipc(
+                            &name,
+                            format!(
+                                "incompatible message type: this binary speaks `{type_name}` ({} bytes) but the session's \
+                                 service was created with another type or layout (a different hilo version?)",
+                                std::mem::size_of::<T>()
+                            ),
+                        ));
+                    }
+                    // Creation races between processes starting together: retry briefly.
+                    last_err = Some(text);
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            }
+        }
+        Err(HiloError::ipc(&name, last_err.unwrap_or_default()))
+    }
+
+    fn event(&self, leaf: &str) -> Result<EventSvc> {
+        let name = service_name(&self.name, leaf);
+        let svc_name: ServiceName = name
+            .as_str()
+            .try_into()
+            .map_err(|e| HiloError::ipc(&name, format!("{e:?}")))?;
+        let mut last_err = None;
+        for _ in 0..3 {
+            match self
+                .node
+                .service_builder(&svc_name)
+                .event()
+                .max_notifiers(8)
+                .max_listeners(8)
+                .max_nodes(MAX_NODES)
+                .open_or_create()
+            {
+                Ok(f) => return Ok(f),
+                Err(e) => {
+                    last_err = Some(format!("{e:?}"));
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            }
+        }
+        Err(HiloError::ipc(&name, last_err.unwrap_or_default()))
+    }
+
+    pub fn state(&self) -> Result<PubSub<StateMsg>> {
+        self.pubsub("state", 0)
+    }
+    pub fn torque(&self) -> Result<PubSub<TorqueMsg>> {
+        self.pubsub("torque", 0)
+    }
+    pub fn telemetry(&self) -> Result<PubSub<TelemetryMsg>> {
+        self.pubsub("telemetry", 0)
+    }
+    /// Latched: history 1, so a late joiner gets the plant's description.
+    pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
+        self.pubsub("plant_info", 1)
+    }
+    pub fn stats(&self) -> Result<PubSub<StatsMsg>> {
+        self.pubsub("stats", 0)
+    }
+    /// Plant → controller wake-ups (used with `--wait event`).
+    pub fn state_event(&self) -> Result<EventSvc> {
+        self.event("state")
+    }
+    /// Controller → plant wake-ups (used with `--wait event` in lockstep).
+    pub fn torque_event(&self) -> Result<EventSvc> {
+        self.event("torque")
+    }
+}
+
+/// Create a publisher, naming the service on failure.
+pub fn publisher<T: std::fmt::Debug + ZeroCopySend>(svc: &PubSub<T>, name: &str) -> Result<Pub<T>> {
+    svc.publisher_builder()
+        .max_loaned_samples(2)
+        .create()
+        .map_err(|e| HiloError::ipc(name, format!("cannot create publisher: {e:?}")))
+}
+
+/// Create a subscriber with the given queue depth, naming the service on failure.
+pub fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
+    svc: &PubSub<T>,
+    name: &str,
+    buffer: usize,
+) -> Result<Sub<T>> {
+    svc.subscriber_builder()
+        .buffer_size(buffer.clamp(1, MONITOR_BUFFER))
+        .create()
+        .map_err(|e| HiloError::ipc(name, format!("cannot create subscriber: {e:?}")))
+}
+
+/// Publish a copy of `msg`; returns how many subscribers received it.
+#[inline]
+pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(p: &Pub<T>, msg: T) -> Result<usize> {
+    p.send_copy(msg)
+        .map_err(|e| HiloError::ipc("publish", format!("{e:?}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn session_names_are_validated() {
+        assert!(validate_session_name("default").is_ok());
+        assert!(validate_session_name("ci-42_a").is_ok());
+        for bad in ["", "a/b", "sp ace", "dots.no", &"x".repeat(33), "ümlaut"] {
+            let e = validate_session_name(bad).unwrap_err().to_string();
+            assert!(e.contains("invalid session name"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn each_session_has_its_own_prefix() {
+        let a = session_config("alpha").unwrap();
+        let b = session_config("beta").unwrap();
+        assert_ne!(a.global.prefix, b.global.prefix);
+        assert_eq!(service_name("alpha", "state"), "hilo/alpha/state");
+    }
+}

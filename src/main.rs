@@ -1,0 +1,81 @@
+//! `hilo`: the launcher. `hilo run` starts the plant, the controller and the monitor
+//! as three OS processes (re-executing this binary as `hilo plant|controller|monitor`),
+//! supervises them, and writes the run summary. `cargo run --release` = `hilo run`.
+
+mod launcher;
+
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "hilo",
+    version,
+    about = "Robot control loop as three processes over iceoryx2, measuring its own latency and jitter",
+    long_about = "hilo runs a robot control loop as three processes — plant simulator, controller, monitor — \
+        talking through iceoryx2 shared memory, and measures the loop's round trip, jitter and the cost of \
+        the torque computation cycle by cycle.\n\nWith no subcommand, `hilo` runs the default scenario \
+        (scenarios/fl-pd.toml, built in) like `hilo run`.\n\nThe roles can also be started by hand, in any \
+        order, in three terminals: `hilo plant --session S`, `hilo controller --session S`, \
+        `hilo monitor --session S`."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario: plant, controller and monitor as three processes.
+    Run(launcher::RunArgs),
+    /// The plant role (simulator) and its offline tools: see `hilo plant --help`.
+    #[command(disable_help_flag = true)]
+    Plant {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<OsString>,
+    },
+    /// The controller role: see `hilo controller --help`.
+    #[command(disable_help_flag = true)]
+    Controller {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<OsString>,
+    },
+    /// The monitor role: see `hilo monitor --help`.
+    #[command(disable_help_flag = true)]
+    Monitor {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<OsString>,
+    },
+}
+
+fn main() {
+    let argv: Vec<OsString> = std::env::args_os().collect();
+    // Roles get their arguments untouched, so `hilo plant …` is exactly `plant …`.
+    if let Some(first) = argv.get(1).and_then(|a| a.to_str()) {
+        let rest = argv[2..].to_vec();
+        match first {
+            "plant" => std::process::exit(plant::cli::main_from_args(rest)),
+            "controller" => std::process::exit(controller::cli::main_from_args(rest)),
+            "monitor" => std::process::exit(monitor::cli::main_from_args(rest)),
+            _ => {}
+        }
+    }
+    let cli = match Cli::try_parse_from(&argv) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            std::process::exit(code);
+        }
+    };
+    let code = match cli.command {
+        None => launcher::run(&launcher::RunArgs::default()),
+        Some(Command::Run(a)) => launcher::run(&a),
+        Some(Command::Plant { .. })
+        | Some(Command::Controller { .. })
+        | Some(Command::Monitor { .. }) => {
+            unreachable!("roles are dispatched before parsing")
+        }
+    };
+    std::process::exit(code);
+}

@@ -1,0 +1,121 @@
+//! Helpers for integration tests that start real hilo processes.
+#![allow(dead_code)]
+
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+pub fn hilo() -> &'static str {
+    env!("CARGO_BIN_EXE_hilo")
+}
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A session name no other test (or test run) uses.
+pub fn session(tag: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos();
+    format!("t-{tag}-{}-{}", std::process::id(), nanos % 100_000)
+}
+
+pub fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hilo-test-{}", session(tag)));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Start hilo in its own process group (so a test can kill everything it started).
+pub fn spawn(args: &[&str]) -> Child {
+    let mut cmd = Command::new(hilo());
+    cmd.args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .stdin(Stdio::null());
+    cmd.process_group(0);
+    cmd.spawn().expect("start hilo")
+}
+
+/// Kill a process group started by [`spawn`].
+pub fn kill_group(pgid: u32) {
+    unsafe { libc::kill(-(pgid as i32), libc::SIGKILL) };
+}
+
+/// True if any process of the group is still alive.
+pub fn group_alive(pgid: u32) -> bool {
+    unsafe { libc::kill(-(pgid as i32), 0) == 0 }
+}
+
+/// Run hilo to completion with a timeout; the whole group is killed on timeout.
+pub fn run(args: &[&str], timeout: Duration) -> Output {
+    let mut child = spawn(args);
+    let pgid = child.id();
+    let start = Instant::now();
+    loop {
+        if let Some(_) = child.try_wait().unwrap() {
+            break;
+        }
+        if start.elapsed() > timeout {
+            kill_group(pgid);
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "hilo {args:?} timed out after {timeout:?}\nstdout:\n{}\nstderr:\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    // Nothing of this run may outlive it.
+    std::thread::sleep(Duration::from_millis(50));
+    if group_alive(pgid) {
+        kill_group(pgid);
+        panic!("hilo {args:?} left processes behind");
+    }
+    out
+}
+
+pub fn summary(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("summary is valid JSON")
+}
+
+pub fn describe(out: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// Files in /dev/shm of this session other than iceoryx2's per-prefix management
+/// file (which stays by design, see notes/iceoryx2-0.10.md §11).
+pub fn session_shm_files(session: &str) -> Vec<String> {
+    let prefix = format!("hilo_{session}_");
+    std::fs::read_dir("/dev/shm")
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&prefix) && !n.ends_with("global_mgmt"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Remove what a finished test session leaves (the management file).
+pub fn remove_session_files(session: &str) {
+    let prefix = format!("hilo_{session}_");
+    if let Ok(rd) = std::fs::read_dir("/dev/shm") {
+        for e in rd.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
