@@ -20,7 +20,7 @@ pub struct RunArgs {
     #[arg(value_name = "SCENARIO.toml")]
     pub scenario: Option<PathBuf>,
     /// Override the scenario's run length, s.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Status lines instead of the live terminal view.
     #[arg(long)]
@@ -29,7 +29,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub lockstep: bool,
     /// Override the scenario's loop rate, Hz.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Session name (separate iceoryx2 prefix): loops in different sessions never meet.
     #[arg(long, default_value = "default")]
@@ -235,6 +235,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     // Supervise.
     let mut failure: Option<String> = None;
     let mut interrupted = false;
+    let mut clean_exit_since: Option<Instant> = None;
     loop {
         std::thread::sleep(Duration::from_millis(10));
         poll(&mut roles);
@@ -267,7 +268,18 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
             }
             break;
         }
-        if let Some(r) = roles[1..].iter().find(|r| r.status.is_some()) {
+        // A role that exits cleanly has seen the plant's final state; the plant is
+        // about to exit too. Any other early exit is a death.
+        if clean_exit_since.is_none() && roles[1..].iter().any(|r| r.status.is_some()) {
+            clean_exit_since = Some(Instant::now());
+        }
+        let waited_too_long =
+            clean_exit_since.is_some_and(|t| t.elapsed() > Duration::from_secs(5));
+        let early = roles[1..].iter().find(|r| match r.status {
+            Some(s) => !s.success() || waited_too_long,
+            None => false,
+        });
+        if let Some(r) = early {
             let s = r.status.expect("checked");
             failure = Some(format!(
                 "{} {} before the plant finished",

@@ -37,10 +37,10 @@ pub struct CommonArgs {
     #[arg(long, default_value = "default")]
     pub session: String,
     /// Override the scenario's run length, s.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Override the scenario's loop rate, Hz.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// No pacing: the plant waits for every torque (deterministic, as fast as possible).
     #[arg(long)]
