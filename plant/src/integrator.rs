@@ -110,16 +110,30 @@ mod tests {
 
     #[test]
     fn free_motion_conserves_energy_planar4() {
+        // Seed 001 Table 2.1: its parameters and its initial joint positions, released
+        // from rest; the arm falls through several rad/s.
         let m = Planar4::new(Planar4Params::default());
-        let q0 = Vec4::new(
-            std::f64::consts::PI / 8.0,
-            std::f64::consts::PI / 10.0,
-            std::f64::consts::PI / 11.0,
-            0.4,
-        );
-        let drift = energy_drift(&m, q0, Vec4::new(0.5, -0.3, 0.2, 0.1), 1e-4, 10.0);
+        let pi = std::f64::consts::PI;
+        let q0 = Vec4::new(pi / 8.0, pi / 10.0, pi / 11.0, pi / 8.0);
+        let drift = energy_drift(&m, q0, Vec4::zeros(), 1e-4, 10.0);
         eprintln!("planar4 energy drift over 10 s: {drift:e}");
         assert!(drift <= 1e-9, "drift {drift:e}");
+    }
+
+    #[test]
+    fn energy_error_shrinks_at_fourth_order() {
+        // Halving dt must cut the energy error by ≈ 2⁴ = 16 (it is truncation, not
+        // round-off or a modelling inconsistency).
+        let m = Planar4::new(Planar4Params::default());
+        let (q0, qd0) = (
+            Vec4::new(0.4, 0.3, 0.3, 0.4),
+            Vec4::new(0.5, -0.3, 0.2, 0.1),
+        );
+        let coarse = energy_drift(&m, q0, qd0, 4e-4, 2.0);
+        let fine = energy_drift(&m, q0, qd0, 2e-4, 2.0);
+        let ratio = coarse / fine;
+        eprintln!("energy error ratio for dt halved: {ratio}");
+        assert!((10.0..24.0).contains(&ratio), "ratio {ratio}");
     }
 
     #[test]

@@ -13,7 +13,7 @@ use shared::params::{RobotKind, RobotParams};
 #[derive(clap::Args, Debug, Clone)]
 #[command(
     about = "Evaluate the robot model on JSON lines from stdin",
-    long_about = "Reads one JSON object per line on stdin, {\"q\":[4],\"qd\":[4],\"qdd\":[4]}, and \
+    after_help = "Reads one JSON object per line on stdin, {\"q\":[4],\"qd\":[4],\"qdd\":[4]}, and \
         writes one JSON object per line on stdout with:\n  \
         tau   inverse dynamics M qdd + C(q,qd) qd + G\n  \
         M     mass matrix, row-major (16)\n  \

@@ -19,7 +19,7 @@ pub enum TorqueMode {
 #[derive(clap::Args, Debug, Clone)]
 #[command(
     about = "Integrate the robot offline (RK4, no IPC) and write a CSV trajectory",
-    long_about = "Integrates M(q) qdd + C(q,qd) qd + G(q) = tau with fixed-step RK4 (tau held \
+    after_help = "Integrates M(q) qdd + C(q,qd) qd + G(q) = tau with fixed-step RK4 (tau held \
         constant over each step, optionally split into --substeps equal sub-steps) and writes \
         a CSV with header t,q1,q2,q3,q4,qd1,qd2,qd3,qd4,energy: one row every --every steps, \
         t = 0 included. The number of steps is round(duration / dt).\n\n\
@@ -42,10 +42,10 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "0,0,0,0", allow_hyphen_values = true)]
     pub qd0: String,
     /// Simulated time (s), > 0.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: f64,
     /// Integration step (s), > 0.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dt: f64,
     /// Applied torque.
     #[arg(long, value_enum, default_value = "zero")]
@@ -76,7 +76,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         return Err(HiloError::Usage("--substeps must be >= 1, got 0".into()));
     }
     let steps = (args.duration / args.dt).round();
-    if steps < 1.0 || steps > 1e10 {
+    if !(1.0..=1e10).contains(&steps) {
         return Err(HiloError::Usage(format!(
             "--duration / --dt gives {steps} steps (expected 1 … 1e10)"
         )));

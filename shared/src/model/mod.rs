@@ -81,6 +81,8 @@ use crate::params::RobotParams;
 /// Solve `M x = b` for a symmetric positive definite 4×4 `M` by a hand-unrolled
 /// Cholesky factorisation (M = L Lᵀ), without allocation. `None` if a pivot is not
 /// strictly positive (M not PD, or not finite).
+// Index loops mirror the subscripts of the factorisation.
+#[allow(clippy::needless_range_loop)]
 #[inline]
 pub fn cholesky_solve4(m: &Mat4, b: &Vec4) -> Option<Vec4> {
     let mut l = [[0.0f64; 4]; 4];
@@ -89,8 +91,7 @@ pub fn cholesky_solve4(m: &Mat4, b: &Vec4) -> Option<Vec4> {
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
-        // `!(d > 0)` also rejects NaN.
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return None;
         }
         let ljj = d.sqrt();

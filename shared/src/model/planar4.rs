@@ -18,6 +18,9 @@
 //!   `(Cp v)_i = −½ sin φ [(δ·q̇)(P v)_i + (δ·v)(P q̇)_i − δ_i q̇ᵀ P v]`.
 //! * `G_i = g Σ_{k≥i} Θ_{10+k} cos(q1+…+qk)` (eq. 25 with its erratum fixed).
 
+// Index loops below mirror the equations' joint subscripts.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Matrix2x4, SMatrix, SVector, Vector2};
 
 use super::{Mat4, RobotModel, Vec4, GRAVITY, NDOF};
