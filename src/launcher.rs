@@ -38,7 +38,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "PATH")]
     pub summary: Option<PathBuf>,
     /// How plant and controller wait for each other's message.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
     pub wait: WaitMode,
     /// Pin the plant to CPU 1 and the controller to CPU 0.
     #[arg(long)]

@@ -112,7 +112,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
                         &last_tel,
                         &plant_stats,
                         &ctrl_stats,
-                        states.lost + telem.lost,
+                        states.lost,
                         now,
                         last_state_rx,
                         last_torque_rx
@@ -121,15 +121,16 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
             }
         }
         // Poll often enough that the queues (1024 deep) never overflow at loop rates
-        // of a few hundred kHz; sleeping keeps the monitor off the loop's cores.
-        std::thread::sleep(Duration::from_micros(500));
+        // of up to ~500 kHz (2 ms × 500 kHz = 1000); sleeping keeps the monitor off the loop's cores.
+        std::thread::sleep(Duration::from_millis(2));
     }
 
     let report = MonitorReport {
         states_received: states.received,
         torques_received: torques,
         telemetry_received: telem.received,
-        lost_samples: states.lost + telem.lost,
+        // Telemetry seq gaps are states the controller skipped, not samples we lost.
+        lost_samples: states.lost,
     };
     eprintln!(
         "monitor: done: {} states, {} torques, {} telemetry received, {} lost",

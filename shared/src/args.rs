@@ -12,10 +12,11 @@ use crate::session::validate_session_name;
 /// How a process waits for its peer's message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Default)]
 pub enum WaitMode {
-    /// Busy-poll: lowest latency, takes a whole core.
-    #[default]
+    /// Busy-poll: lowest latency, takes a whole core (pin the roles: `--pin`).
     Spin,
     /// Block on an iceoryx2 event (≈ 20–90 µs wake-up on a VM), leaves the core free.
+    /// The default: on a 2-core machine a spinning controller starves the plant's wake-ups.
+    #[default]
     Event,
 }
 
@@ -46,7 +47,7 @@ pub struct CommonArgs {
     #[arg(long)]
     pub lockstep: bool,
     /// How to wait for the peer's message.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
     pub wait: WaitMode,
     /// Pin this process to CPU N.
     #[arg(long, value_name = "N")]
