@@ -90,6 +90,39 @@ fn prefix(x: &Vec4) -> [f64; 5] {
     [0.0, s1, s2, s3, s3 + x[3]]
 }
 
+/// Prefix sums of q̇ (Ω), v and a, shared by all six cosine pairs.
+struct Sums {
+    om: [f64; 5],
+    v: [f64; 5],
+    a: [f64; 5],
+}
+
+impl Sums {
+    #[inline(always)]
+    fn new(qd: &Vec4, v: &Vec4, a: &Vec4) -> Self {
+        Sums {
+            om: prefix(qd),
+            v: prefix(v),
+            a: prefix(a),
+        }
+    }
+
+    /// `Bp a + Cp v` of one cosine pair (k, l), given `c = w cos φ` and
+    /// `hs = −½ w sin φ` (w = Θp, or 1 for the regressor). Rows i < k get `top`, rows
+    /// k ≤ i < l get `mid`, the rest 0, because `(P x)_i = [i≤k] X_l + [i≤l] X_k` and
+    /// δ is 1 exactly on k < i ≤ l (1-based).
+    #[inline(always)]
+    fn pair<const K: usize, const L: usize>(&self, c: f64, hs: f64) -> (f64, f64) {
+        let (om, v, a) = (&self.om, &self.v, &self.a);
+        let dq = om[L] - om[K];
+        let dv = v[L] - v[K];
+        let qpv = om[K] * v[L] + om[L] * v[K];
+        let top = c * (a[L] + a[K]) + hs * (dq * (v[L] + v[K]) + dv * (om[L] + om[K]));
+        let mid = c * a[K] + hs * (dq * v[K] + dv * om[K] - qpv);
+        (top, mid)
+    }
+}
+
 /// `[i ≤ k]` for 0-based row `i` and 1-based count `k`.
 #[inline(always)]
 fn ind(i: usize, k: usize) -> f64 {
@@ -150,38 +183,39 @@ impl Planar4 {
     #[inline(always)]
     fn dynamics_kernel(&self, t: &Trig, qd: &Vec4, v: &Vec4, a: &Vec4) -> Vec4 {
         let th = &self.theta;
-        let om = prefix(qd);
-        let vs = prefix(v);
-        let as_ = prefix(a);
+        let s = Sums::new(qd, v, a);
         let mut tau = [0.0; 4];
-        for (p, &(k, l)) in PAIRS.iter().enumerate() {
-            let c = th[p] * t.cr[p];
-            let hs = -0.5 * th[p] * t.sr[p];
-            let dq = om[l] - om[k];
-            let dv = vs[l] - vs[k];
-            let qpv = om[k] * vs[l] + om[l] * vs[k];
-            for (i, tau_i) in tau.iter_mut().enumerate() {
-                let bracket =
-                    dq * p_times(i, k, l, &vs) + dv * p_times(i, k, l, &om) - delta(i, k, l) * qpv;
-                *tau_i += c * p_times(i, k, l, &as_) + hs * bracket;
-            }
+        // Pair (k, l) adds `top` to rows i < k and `mid` to rows k ≤ i < l.
+        macro_rules! pair {
+            ($p:expr, $k:expr, $l:expr) => {{
+                let (top, mid) = s.pair::<$k, $l>(th[$p] * t.cr[$p], -0.5 * th[$p] * t.sr[$p]);
+                for i in 0..$k {
+                    tau[i] += top;
+                }
+                for i in $k..$l {
+                    tau[i] += mid;
+                }
+            }};
         }
-        // Constant part, M_ij ∋ Θ_{6+max(i,j)}: row i sees Θ_{6+j} for j ≥ i and
-        // Θ_{6+i} times the prefix sum up to i.
-        for (i, tau_i) in tau.iter_mut().enumerate() {
-            let mut acc = th[6 + i] * as_[i + 1];
-            for j in (i + 1)..4 {
-                acc += th[6 + j] * a[j];
-            }
-            *tau_i += acc;
-        }
+        pair!(0, 1, 2);
+        pair!(1, 1, 3);
+        pair!(2, 1, 4);
+        pair!(3, 2, 3);
+        pair!(4, 2, 4);
+        pair!(5, 3, 4);
+        // Constant part, M_ij ∋ Θ_{6+max(i,j)}: row i sees Θ_{6+j} a_j for j > i and
+        // Θ_{6+i} times the prefix sum of a up to i.
+        let (a1, a2, a3, a4) = (a[0], a[1], a[2], a[3]);
+        tau[0] += th[6] * a1 + th[7] * a2 + th[8] * a3 + th[9] * a4;
+        tau[1] += th[7] * s.a[2] + th[8] * a3 + th[9] * a4;
+        tau[2] += th[8] * s.a[3] + th[9] * a4;
+        tau[3] += th[9] * s.a[4];
         // Gravity (eq. 25, corrected): G_i = g Σ_{k≥i} Θ_{10+k} cos(q1+…+qk).
-        let mut g = 0.0;
-        for i in (0..4).rev() {
-            g += GRAVITY * th[10 + i] * t.ca[i];
-            tau[i] += g;
-        }
-        Vec4::new(tau[0], tau[1], tau[2], tau[3])
+        let g4 = GRAVITY * th[13] * t.ca[3];
+        let g3 = g4 + GRAVITY * th[12] * t.ca[2];
+        let g2 = g3 + GRAVITY * th[11] * t.ca[1];
+        let g1 = g2 + GRAVITY * th[10] * t.ca[0];
+        Vec4::new(tau[0] + g1, tau[1] + g2, tau[2] + g3, tau[3] + g4)
     }
 
     #[inline(always)]
@@ -365,22 +399,26 @@ impl RobotModel<PLANAR4_TD, PLANAR4_NP> for Planar4 {
     #[inline]
     fn regressor(&self, q: &Vec4, qd: &Vec4, v: &Vec4, a: &Vec4) -> SMatrix<f64, NDOF, PLANAR4_NP> {
         let t = Trig::new(q);
-        let om = prefix(qd);
-        let vs = prefix(v);
-        let as_ = prefix(a);
+        let s = Sums::new(qd, v, a);
         let mut y = SMatrix::<f64, NDOF, PLANAR4_NP>::zeros();
-        for (p, &(k, l)) in PAIRS.iter().enumerate() {
-            let c = t.cr[p];
-            let hs = -0.5 * t.sr[p];
-            let dq = om[l] - om[k];
-            let dv = vs[l] - vs[k];
-            let qpv = om[k] * vs[l] + om[l] * vs[k];
-            for i in 0..4 {
-                let bracket =
-                    dq * p_times(i, k, l, &vs) + dv * p_times(i, k, l, &om) - delta(i, k, l) * qpv;
-                y[(i, p)] = c * p_times(i, k, l, &as_) + hs * bracket;
-            }
+        macro_rules! pair {
+            ($p:expr, $k:expr, $l:expr) => {{
+                let (top, mid) = s.pair::<$k, $l>(t.cr[$p], -0.5 * t.sr[$p]);
+                for i in 0..$k {
+                    y[(i, $p)] = top;
+                }
+                for i in $k..$l {
+                    y[(i, $p)] = mid;
+                }
+            }};
         }
+        pair!(0, 1, 2);
+        pair!(1, 1, 3);
+        pair!(2, 1, 4);
+        pair!(3, 2, 3);
+        pair!(4, 2, 4);
+        pair!(5, 3, 4);
+        let as_ = &s.a;
         // Θ7…Θ10: (Bp a)_i with M_ij ∋ Θ_{6+max(i,j)}.
         for r in 0..4 {
             for i in 0..4 {
