@@ -204,6 +204,9 @@ where
     let mut w_prev: u64 = 0;
     let mut interrupted = false;
     let mut last_stats = now_ns();
+    // Round trip of the previous cycle, carried on the next state (StateMsg v2) so a
+    // monitor can log it cycle by cycle; 0 = no answer was measured.
+    let mut prev_rtt: u64 = 0;
 
     'cycles: loop {
         // --- 1. wake at t_k (paced) ---
@@ -233,6 +236,7 @@ where
         state.qd = qd.into();
         state.tau_applied = tau_prev;
         state.flags = flags_now;
+        state.prev_round_trip_ns = prev_rtt;
         state.t_pub_ns = now_ns();
         session::send(&ports.state, state)?;
         let _ = ports.state_notify.notify();
@@ -245,6 +249,7 @@ where
         };
         let mut answer: Option<std::result::Result<Vec4, Fault>> = None;
         let mut last_send = state.t_pub_ns;
+        prev_rtt = 0;
         loop {
             while let Ok(Some(sample)) = ports.torque.receive() {
                 let a = now_ns();
@@ -262,7 +267,8 @@ where
                     continue;
                 }
                 // The answer to this cycle: measure every stage of its round trip.
-                h.round_trip.record(a.saturating_sub(t.t_state_pub_ns));
+                prev_rtt = a.saturating_sub(t.t_state_pub_ns);
+                h.round_trip.record(prev_rtt);
                 h.transport_out
                     .record(t.t_recv_ns.saturating_sub(t.t_state_pub_ns));
                 h.compute
@@ -380,6 +386,7 @@ where
     state.qd = qd.into();
     state.tau_applied = tau_prev;
     state.flags = flags_now | flags::FINAL;
+    state.prev_round_trip_ns = prev_rtt;
     state.t_pub_ns = now_ns();
     let _ = session::send(&ports.state, state);
     let _ = ports.state_notify.notify();

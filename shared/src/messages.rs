@@ -26,7 +26,7 @@ pub mod flags {
 
 /// Plant → controller, monitor: the measured state at tick `seq`.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("hilo::State/v1")]
+#[type_name("hilo::State/v2")]
 #[repr(C)]
 pub struct StateMsg {
     pub seq: u64,
@@ -46,6 +46,11 @@ pub struct StateMsg {
     pub f_ext: [f64; 3],
     pub flags: u32,
     pub _reserved: u32,
+    /// Round trip (`a − p`, ns) of the previous cycle `seq − 1` as the plant measured it;
+    /// 0 when there is none (first cycle, or no valid answer). v2: lets a monitor log
+    /// the loop's round trip cycle by cycle (HdrHistogram interval logs) without raw
+    /// access to the plant.
+    pub prev_round_trip_ns: u64,
 }
 
 /// Controller → plant, monitor: the torque answering state `seq`.
@@ -218,6 +223,7 @@ impl StateMsg {
             f_ext: [0.0; 3],
             flags: 0,
             _reserved: 0,
+            prev_round_trip_ns: 0,
         }
     }
 }
@@ -292,7 +298,7 @@ mod tests {
     fn type_names_are_pinned_and_versioned() {
         // SAFETY: type_name only returns a static string.
         unsafe {
-            assert_eq!(StateMsg::type_name(), "hilo::State/v1");
+            assert_eq!(StateMsg::type_name(), "hilo::State/v2");
             assert_eq!(TorqueMsg::type_name(), "hilo::Torque/v1");
             assert_eq!(TelemetryMsg::type_name(), "hilo::Telemetry/v1");
             assert_eq!(PlantInfoMsg::type_name(), "hilo::PlantInfo/v1");
@@ -303,7 +309,7 @@ mod tests {
     #[test]
     fn layouts_are_what_the_version_promises() {
         // If one of these fails you changed a layout: bump the type name's /vN.
-        assert_eq!(std::mem::size_of::<StateMsg>(), 160);
+        assert_eq!(std::mem::size_of::<StateMsg>(), 176);
         assert_eq!(std::mem::size_of::<TorqueMsg>(), 88);
         assert_eq!(std::mem::size_of::<PlantInfoMsg>(), 264);
         assert_eq!(std::mem::size_of::<StatsMsg>(), 48 + 6 * 56);
