@@ -194,3 +194,19 @@ fn gravity_row_one_uses_corrected_eq_25() {
         * ((m1 * lc1 + (m2 + m3 + m4) * l1) + (m2 * lc2 + (m3 + m4) * l2) + (m3 * lc3 + m4 * l3));
     assert!((r.gravity(&q)[0] - g1).abs() < 1e-12);
 }
+
+#[test]
+fn models_are_clone_debug_send_sync() {
+    fn check<T: Clone + std::fmt::Debug + Send + Sync + 'static>() {}
+    check::<Planar4>();
+    check::<shared::model::Quanser4>();
+    check::<shared::model::AnyRobot>();
+    let any = shared::model::AnyRobot::from_params(&shared::params::RobotParams::default_for(
+        shared::params::RobotKind::Quanser4,
+    ));
+    assert_eq!(
+        (any.name(), any.task_dim(), any.n_params()),
+        ("quanser4", 3, 9)
+    );
+    assert_eq!(any.theta_vec().len(), 9);
+}
