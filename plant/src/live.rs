@@ -36,6 +36,9 @@ pub struct LiveArgs {
     /// Stop sleeping this long before each tick and spin, µs (default: the scenario's, 150).
     #[arg(long, value_name = "US")]
     pub spin_margin_us: Option<f64>,
+    /// At exit, write the cycle histograms as an HdrHistogram interval log here.
+    #[arg(long, value_name = "PATH")]
+    pub hist_log: Option<std::path::PathBuf>,
 }
 
 /// Run the live plant until its duration is over or it is asked to stop.
@@ -407,6 +410,11 @@ where
         steal_ns: steal_ns().unwrap_or(0).saturating_sub(steal0),
         t_sim: seq as f64 * dt,
         wall_s: (now_ns() - wall0) as f64 * 1e-9,
+        loop_s: if t0 > 0 {
+            now_ns().saturating_sub(t0) as f64 * 1e-9
+        } else {
+            0.0
+        },
         final_q: q.into(),
         final_qd: qd.into(),
         round_trip_ns: h.round_trip.summary(),
@@ -428,6 +436,27 @@ where
         shared::histogram::fmt_ns(report.round_trip_ns.p50),
         shared::histogram::fmt_ns(report.round_trip_ns.p99),
     );
+    if let Some(path) = &args.hist_log {
+        let d = std::time::Duration::from_secs_f64(report.loop_s.max(0.0));
+        let comment = format!(
+            "hilo plant: {} on {}, {mode}, {} Hz, {} cycles",
+            sc.name,
+            model.name(),
+            run.rate_hz,
+            c.cycles
+        );
+        let hists = [
+            ("round_trip", &h.round_trip, d),
+            ("transport_out", &h.transport_out, d),
+            ("compute", &h.compute, d),
+            ("transport_back", &h.transport_back, d),
+            ("wake_latency", &h.wake, d),
+            ("period_jitter", &h.jitter, d),
+        ];
+        if let Err(e) = shared::histlog::write_interval_log(path, &comment, &hists) {
+            eprintln!("plant: warning: {}: {e}", path.display());
+        }
+    }
     if let Some(path) = &common.report {
         write_json(path, &report)
             .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;

@@ -28,6 +28,10 @@ pub struct PlantReport {
     pub steal_ns: u64,
     pub t_sim: f64,
     pub wall_s: f64,
+    /// Wall time from the end of the handshake (cycle 0 answered) to the last cycle, s:
+    /// cycles / loop_s is the loop's throughput without the wait for a controller.
+    #[serde(default)]
+    pub loop_s: f64,
     pub final_q: [f64; 4],
     pub final_qd: [f64; 4],
     pub round_trip_ns: Summary,
