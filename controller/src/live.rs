@@ -46,6 +46,10 @@ pub fn run(args: &LiveArgs) -> Result<()> {
             let m = Quanser4::new(p);
             run_with(m.clone(), FlPd::new(m, c.kp, c.kd, traj), &sc, args)
         }
+        (_, kind) => Err(HiloError::Usage(format!(
+            "controller `{}` is not available in this build yet",
+            kind.as_str()
+        ))),
     }
 }
 

@@ -39,7 +39,11 @@ impl JointTrajectory {
                 omega: Vec4::from(*omega),
                 phase: Vec4::from(*phase),
             },
-            TrajectoryConfig::Hold => JointTrajectory::Hold { q: Vec4::from(q0) },
+            // Task-space references belong to task-space laws (the scenario checks
+            // the pairing); a joint-space view of one is "stay where you are".
+            TrajectoryConfig::Hold
+            | TrajectoryConfig::TaskCosine { .. }
+            | TrajectoryConfig::Point { .. } => JointTrajectory::Hold { q: Vec4::from(q0) },
         }
     }
 

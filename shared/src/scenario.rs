@@ -45,21 +45,121 @@ impl RunConfig {
 pub enum ControllerKind {
     /// Feedback linearisation + PD (seed 001 ch. 2, eq. 13).
     FlPd,
+    /// Adaptive joint-space tracking, Slotine–Li (eqs. 8–9).
+    AdaptiveJoint,
+    /// Adaptive task-space tracking with redundancy resolution (eqs. 2–6).
+    AdaptiveTask,
+    /// Impedance control, task-space regulation (eqs. 10–11).
+    Impedance,
 }
 
 impl ControllerKind {
+    pub const ALL: &'static str = "fl-pd, adaptive-joint, adaptive-task, impedance";
+
     pub fn as_str(&self) -> &'static str {
         match self {
             ControllerKind::FlPd => "fl-pd",
+            ControllerKind::AdaptiveJoint => "adaptive-joint",
+            ControllerKind::AdaptiveTask => "adaptive-task",
+            ControllerKind::Impedance => "impedance",
         }
     }
+    /// Task-space laws (need a task trajectory and the redundant planar arm).
+    pub fn is_task_space(&self) -> bool {
+        matches!(
+            self,
+            ControllerKind::AdaptiveTask | ControllerKind::Impedance
+        )
+    }
+    pub fn is_adaptive(&self) -> bool {
+        matches!(
+            self,
+            ControllerKind::AdaptiveJoint | ControllerKind::AdaptiveTask
+        )
+    }
+}
+
+/// Where the adaptive estimate Θ̂ starts.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ThetaHat0 {
+    /// Θ̂(0) = fraction · Θ (the seed uses 0.9).
+    Fraction(f64),
+    /// Explicit values, one per entry of Θ.
+    Values(Vec<f64>),
+}
+
+/// Adaptation law gains and initial estimate (adaptive controllers).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptationConfig {
+    /// Diagonal of Γ, one entry per parameter (all > 0).
+    pub gamma: Vec<f64>,
+    pub theta_hat0: ThetaHat0,
+}
+
+/// The redundancy-resolution sub-task Ψ(q) projected into the null space.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SubTask {
+    /// Ψ = 0.
+    None,
+    /// Ψ = −gain · a aᵀ q (seed eq. 4: gain 0.1, a = [1, −2, −0.9, 1.4]).
+    Linear { gain: f64, a: [f64; 4] },
+    /// Ψ = gain · ∇_q w, w = √det(J Jᵀ) (eqs. 5–6; the sign that increases w).
+    Manipulability { gain: f64 },
+}
+
+/// The impedance reference model `m Ẍ_m + c Ẋ_m + k (X_m − X_eq) = f_ext` (eq. 10).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceModel {
+    pub mass: f64,
+    pub damping: f64,
+    pub stiffness: f64,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControllerConfig {
     pub kind: ControllerKind,
+    /// FL+PD: K_P. Adaptive joint: K_P of eq. 8 (Λ = K_D⁻¹ K_P).
     pub kp: [f64; 4],
+    /// FL+PD: K_D. Adaptive joint: K_D of eq. 8 (the gain on s).
     pub kd: [f64; 4],
+    /// Task-space laws: gain K on the joint-space sliding variable s.
+    pub ks: [f64; 4],
+    /// Task-space laws: λ of eq. 2 (adaptive task) or λ₁ of eq. 11 (impedance), 1/s.
+    pub lambda: f64,
+    /// Adaptive task: optional task-space stiffness through Jᵀ (N/m; 0 = off).
+    pub kx: f64,
+    pub subtask: SubTask,
+    /// Manipulability experiment: the launcher runs the loop again with Ψ = 0.
+    pub compare_without_subtask: bool,
+    /// Adaptive laws only.
+    pub adaptation: Option<AdaptationConfig>,
+    /// Impedance only.
+    pub reference_model: Option<ReferenceModel>,
+}
+
+/// External end-effector force the plant applies (as `Jᵀ f`) and reports, N.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExternalForce {
+    None,
+    /// `force` from `start_s` on (until `end_s`, if given).
+    Step {
+        start_s: f64,
+        end_s: Option<f64>,
+        force: [f64; 3],
+    },
+    /// `force` during the first `width_s` of every `period_s`, from `start_s` on.
+    PulseTrain {
+        start_s: f64,
+        period_s: f64,
+        width_s: f64,
+        force: [f64; 3],
+    },
+    /// Samples `(t, f)` from a CSV file (`t, fx, fy[, fz]`), linearly interpolated,
+    /// held constant before the first and after the last sample.
+    Samples {
+        file: String,
+        samples: Vec<(f64, [f64; 3])>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -73,6 +173,47 @@ pub enum TrajectoryConfig {
     },
     /// Hold the initial configuration.
     Hold,
+    /// Task space: `x_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)`;
+    /// the seed's Type 1 and Type 2 (2.1.1, eq. 1) are presets of this.
+    TaskCosine {
+        offset: [f64; 2],
+        amplitude: [f64; 2],
+        omega: [f64; 2],
+        phase: [f64; 2],
+    },
+    /// Task space: a constant point (impedance regulation: X_eq).
+    Point { x: [f64; 2] },
+}
+
+impl TrajectoryConfig {
+    pub fn is_task_space(&self) -> bool {
+        matches!(
+            self,
+            TrajectoryConfig::TaskCosine { .. } | TrajectoryConfig::Point { .. }
+        )
+    }
+
+    /// Seed 001 2.1.1 eq. 1, Type 1: x = 1 + 0.3 cos(πt), y = 3 + 0.3 sin(πt).
+    pub fn task_type1() -> Self {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        TrajectoryConfig::TaskCosine {
+            offset: [1.0, 3.0],
+            amplitude: [0.3, 0.3],
+            omega: [PI, PI],
+            phase: [0.0, -FRAC_PI_2],
+        }
+    }
+
+    /// Seed 001 2.1.1 eq. 1, Type 2: x = 1 + cos(0.2πt), y = 3.1 + 0.2 sin(πt).
+    pub fn task_type2() -> Self {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        TrajectoryConfig::TaskCosine {
+            offset: [1.0, 3.1],
+            amplitude: [1.0, 0.2],
+            omega: [0.2 * PI, PI],
+            phase: [0.0, -FRAC_PI_2],
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -106,6 +247,7 @@ pub struct Scenario {
     pub qd0: [f64; 4],
     pub controller: ControllerConfig,
     pub trajectory: TrajectoryConfig,
+    pub external_force: ExternalForce,
     pub fallback: FallbackConfig,
 }
 
@@ -224,33 +366,13 @@ impl Scenario {
         init_f.finish()?;
 
         // [controller]
+        let n_params = match robot.kind() {
+            RobotKind::Planar4 => crate::model::PLANAR4_NP,
+            RobotKind::Quanser4 => crate::model::QUANSER4_NP,
+        };
         let mut ctl_f = top.sub("controller", &empty)?;
-        let kind_s = ctl_f.str_opt("kind")?.unwrap_or("fl-pd");
-        let ckind = match kind_s {
-            "fl-pd" => ControllerKind::FlPd,
-            other => {
-                return Err(ctl_f.err(
-                    "kind",
-                    format!("unknown controller `{other}` (known: fl-pd)"),
-                ))
-            }
-        };
-        let kp = ctl_f.arr_or_scalar::<4>("kp", [100.0; 4])?;
-        let kd = ctl_f.arr_or_scalar::<4>("kd", [20.0; 4])?;
-        for (i, (p, d)) in kp.iter().zip(&kd).enumerate() {
-            if *p <= 0.0 {
-                return Err(ctl_f.err(&format!("kp[{i}]"), format!("gain must be > 0, got {p}")));
-            }
-            if *d <= 0.0 {
-                return Err(ctl_f.err(&format!("kd[{i}]"), format!("gain must be > 0, got {d}")));
-            }
-        }
+        let controller = controller_config(&mut ctl_f, n_params)?;
         ctl_f.finish()?;
-        let controller = ControllerConfig {
-            kind: ckind,
-            kp,
-            kd,
-        };
 
         // [trajectory]
         let mut tr_f = top.sub("trajectory", &empty)?;
@@ -270,14 +392,66 @@ impl Scenario {
                 }
             }
             "hold" => TrajectoryConfig::Hold,
+            "task-type1" => TrajectoryConfig::task_type1(),
+            "task-type2" => TrajectoryConfig::task_type2(),
+            "task-cosine" => {
+                let offset = tr_f
+                    .arr_opt::<2>("offset")?
+                    .ok_or_else(|| tr_f.err("offset", "missing"))?;
+                let amplitude = tr_f.arr_or::<2>("amplitude", [0.0; 2])?;
+                let omega = tr_f.arr_or::<2>("omega", [0.0; 2])?;
+                let phase = tr_f.arr_or::<2>("phase", [0.0; 2])?;
+                TrajectoryConfig::TaskCosine {
+                    offset,
+                    amplitude,
+                    omega,
+                    phase,
+                }
+            }
+            "point" => TrajectoryConfig::Point {
+                x: tr_f
+                    .arr_opt::<2>("x")?
+                    .ok_or_else(|| tr_f.err("x", "missing"))?,
+            },
             other => {
                 return Err(tr_f.err(
                     "kind",
-                    format!("unknown trajectory `{other}` (known: joint-cosine, hold)"),
+                    format!(
+                        "unknown trajectory `{other}` (known: joint-cosine, hold, task-type1, task-type2, task-cosine, point)"
+                    ),
                 ))
             }
         };
+        // A law and its reference must live in the same space.
+        if controller.kind.is_task_space() != trajectory.is_task_space() {
+            let want = if controller.kind.is_task_space() {
+                "a task-space trajectory (task-type1, task-type2, task-cosine, point)"
+            } else {
+                "a joint-space trajectory (joint-cosine, hold)"
+            };
+            return Err(tr_f.err(
+                "kind",
+                format!("controller `{}` needs {want}", controller.kind.as_str()),
+            ));
+        }
         tr_f.finish()?;
+        if controller.kind.is_task_space() && robot.kind() != RobotKind::Planar4 {
+            // The Quanser arm is not redundant for a position task (seed-errata.md).
+            return Err(HiloError::config(
+                file,
+                "controller.kind",
+                format!(
+                    "controller `{}` is for the redundant planar4 arm, not {}",
+                    controller.kind.as_str(),
+                    robot.kind().as_str()
+                ),
+            ));
+        }
+
+        // [external_force]
+        let mut ef_f = top.sub("external_force", &empty)?;
+        let external_force = external_force_config(&mut ef_f, base_dir)?;
+        ef_f.finish()?;
 
         // [fallback]
         let mut fb_f = top.sub("fallback", &empty)?;
@@ -319,9 +493,317 @@ impl Scenario {
             qd0,
             controller,
             trajectory,
+            external_force,
             fallback,
         })
     }
+}
+
+/// `[controller]`: only the keys of the chosen kind are read, so a gain that the
+/// kind does not use is reported as an unknown key rather than silently ignored.
+fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig> {
+    let kind_s = f.str_opt("kind")?.unwrap_or("fl-pd");
+    let kind = match kind_s {
+        "fl-pd" => ControllerKind::FlPd,
+        "adaptive-joint" => ControllerKind::AdaptiveJoint,
+        "adaptive-task" => ControllerKind::AdaptiveTask,
+        "impedance" => ControllerKind::Impedance,
+        other => {
+            return Err(f.err(
+                "kind",
+                format!(
+                    "unknown controller `{other}` (known: {})",
+                    ControllerKind::ALL
+                ),
+            ))
+        }
+    };
+    let mut c = ControllerConfig {
+        kind,
+        kp: [100.0; 4],
+        kd: [20.0; 4],
+        ks: [20.0; 4],
+        lambda: 5.0,
+        kx: 0.0,
+        subtask: SubTask::None,
+        compare_without_subtask: false,
+        adaptation: None,
+        reference_model: None,
+    };
+    let positive4 = |f: &mut Fields, key: &str, default: [f64; 4]| -> Result<[f64; 4]> {
+        let v = f.arr_or_scalar::<4>(key, default)?;
+        if let Some(i) = v.iter().position(|g| *g <= 0.0) {
+            return Err(f.err(
+                &format!("{key}[{i}]"),
+                format!("gain must be > 0, got {}", v[i]),
+            ));
+        }
+        Ok(v)
+    };
+    match kind {
+        ControllerKind::FlPd | ControllerKind::AdaptiveJoint => {
+            c.kp = positive4(f, "kp", c.kp)?;
+            c.kd = positive4(f, "kd", c.kd)?;
+        }
+        ControllerKind::AdaptiveTask | ControllerKind::Impedance => {
+            c.ks = positive4(f, "ks", c.ks)?;
+            c.lambda = f.positive_or("lambda", c.lambda)?;
+        }
+    }
+    if kind == ControllerKind::AdaptiveTask {
+        c.kx = f.f64_or("kx", 0.0)?;
+        if c.kx < 0.0 {
+            return Err(f.err("kx", format!("must be ≥ 0, got {}", c.kx)));
+        }
+        c.subtask = match f.str_opt("subtask")?.unwrap_or("none") {
+            "none" => SubTask::None,
+            "eq4" | "linear" => SubTask::Linear {
+                gain: f.f64_or("subtask_gain", 0.1)?,
+                a: f.arr_or::<4>("subtask_a", [1.0, -2.0, -0.9, 1.4])?,
+            },
+            "manipulability" => SubTask::Manipulability {
+                gain: f.f64_or("subtask_gain", 1.0)?,
+            },
+            other => {
+                return Err(f.err(
+                    "subtask",
+                    format!("unknown sub-task `{other}` (known: none, eq4, manipulability)"),
+                ))
+            }
+        };
+        if let SubTask::Linear { gain, .. } | SubTask::Manipulability { gain } = &c.subtask {
+            if *gain < 0.0 {
+                return Err(f.err("subtask_gain", format!("must be ≥ 0, got {gain}")));
+            }
+        }
+        c.compare_without_subtask = f.bool_or("compare_without_subtask", false)?;
+        if c.compare_without_subtask && c.subtask == SubTask::None {
+            return Err(f.err(
+                "compare_without_subtask",
+                "needs a sub-task to compare against (set `subtask`)",
+            ));
+        }
+    }
+    if kind.is_adaptive() {
+        let gamma = vec_or_scalar(f, "gamma", n_params, 1.0)?;
+        if let Some(i) = gamma.iter().position(|g| *g <= 0.0) {
+            return Err(f.err(
+                &format!("gamma[{i}]"),
+                format!("gain must be > 0, got {}", gamma[i]),
+            ));
+        }
+        let theta_hat0 = match (f.has("theta_hat0"), f.has("theta_hat0_fraction")) {
+            (true, true) => {
+                return Err(f.err(
+                    "theta_hat0",
+                    "give either theta_hat0 or theta_hat0_fraction, not both",
+                ))
+            }
+            (true, false) => ThetaHat0::Values(vec_or_scalar(f, "theta_hat0", n_params, 0.0)?),
+            (false, _) => {
+                let frac = f.f64_or("theta_hat0_fraction", 0.9)?;
+                if frac < 0.0 {
+                    return Err(f.err("theta_hat0_fraction", format!("must be ≥ 0, got {frac}")));
+                }
+                ThetaHat0::Fraction(frac)
+            }
+        };
+        c.adaptation = Some(AdaptationConfig { gamma, theta_hat0 });
+    }
+    if kind == ControllerKind::Impedance {
+        let mass = f.positive_or("model_mass", 1.0)?;
+        let damping = f.positive_or("model_damping", 20.0)?;
+        let stiffness = f.positive_or("model_stiffness", 100.0)?;
+        c.reference_model = Some(ReferenceModel {
+            mass,
+            damping,
+            stiffness,
+        });
+    }
+    Ok(c)
+}
+
+/// A list of exactly `n` finite numbers, or one number for all of them.
+fn vec_or_scalar(f: &mut Fields, key: &str, n: usize, default: f64) -> Result<Vec<f64>> {
+    match f.raw(key) {
+        None => Ok(vec![default; n]),
+        Some(toml::Value::Array(items)) => {
+            if items.len() != n {
+                return Err(f.err(
+                    key,
+                    format!(
+                        "expected {n} values (one per parameter), found {}",
+                        items.len()
+                    ),
+                ));
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| number(f, &format!("{key}[{i}]"), v))
+                .collect()
+        }
+        Some(v) => Ok(vec![number(f, key, v)?; n]),
+    }
+}
+
+fn number(f: &Fields, key: &str, v: &toml::Value) -> Result<f64> {
+    let x = match v {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(i) => *i as f64,
+        other => {
+            return Err(f.err(
+                key,
+                format!("expected a number, found {}", other.type_str()),
+            ))
+        }
+    };
+    if !x.is_finite() {
+        return Err(f.err(key, "must be a finite number"));
+    }
+    Ok(x)
+}
+
+/// A force of 2 (planar: fx, fy) or 3 components.
+fn force_vec(f: &mut Fields, key: &str) -> Result<[f64; 3]> {
+    let Some(v) = f.raw(key) else {
+        return Err(f.err(key, "missing"));
+    };
+    let toml::Value::Array(items) = v else {
+        return Err(f.err(
+            key,
+            format!("expected [fx, fy] or [fx, fy, fz], found {}", v.type_str()),
+        ));
+    };
+    if !(2..=3).contains(&items.len()) {
+        return Err(f.err(
+            key,
+            format!("expected 2 or 3 values, found {}", items.len()),
+        ));
+    }
+    let mut out = [0.0; 3];
+    for (i, item) in items.iter().enumerate() {
+        out[i] = number(f, &format!("{key}[{i}]"), item)?;
+    }
+    Ok(out)
+}
+
+fn external_force_config(f: &mut Fields, base_dir: Option<&Path>) -> Result<ExternalForce> {
+    let nonneg = |f: &mut Fields, key: &str| -> Result<f64> {
+        let v = f.f64_or(key, 0.0)?;
+        if v < 0.0 {
+            return Err(f.err(key, format!("must be ≥ 0, got {v}")));
+        }
+        Ok(v)
+    };
+    Ok(match f.str_opt("kind")?.unwrap_or("none") {
+        "none" => ExternalForce::None,
+        "step" => {
+            let start_s = nonneg(f, "start_s")?;
+            let end_s = f.f64_opt("end_s")?;
+            if let Some(e) = end_s {
+                if e <= start_s {
+                    return Err(f.err("end_s", format!("must be > start_s ({start_s}), got {e}")));
+                }
+            }
+            ExternalForce::Step {
+                start_s,
+                end_s,
+                force: force_vec(f, "force")?,
+            }
+        }
+        "pulse-train" => {
+            let start_s = nonneg(f, "start_s")?;
+            let period_s = f.positive_or("period_s", 1.0)?;
+            let width_s = f.positive_or("width_s", 0.5 * period_s)?;
+            if width_s > period_s {
+                return Err(f.err(
+                    "width_s",
+                    format!("must be ≤ period_s ({period_s}), got {width_s}"),
+                ));
+            }
+            ExternalForce::PulseTrain {
+                start_s,
+                period_s,
+                width_s,
+                force: force_vec(f, "force")?,
+            }
+        }
+        "csv" => {
+            let spec = f.str_req("file")?;
+            let path = match base_dir {
+                Some(d) if Path::new(spec).is_relative() => d.join(spec),
+                _ => PathBuf::from(spec),
+            };
+            let label = path.display().to_string();
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| f.err("file", format!("{label}: cannot read: {e}")))?;
+            let samples = parse_force_csv(&text, &label)?;
+            ExternalForce::Samples {
+                file: label,
+                samples,
+            }
+        }
+        other => {
+            return Err(f.err(
+                "kind",
+                format!("unknown external force `{other}` (known: none, step, pulse-train, csv)"),
+            ))
+        }
+    })
+}
+
+/// `t, fx, fy[, fz]` per line; `#` comments, blank lines and one header line allowed;
+/// t strictly increasing. Errors name the CSV file and line.
+pub fn parse_force_csv(text: &str, file: &str) -> Result<Vec<(f64, [f64; 3])>> {
+    let mut out: Vec<(f64, [f64; 3])> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let nums: std::result::Result<Vec<f64>, _> =
+            cells.iter().map(|c| c.parse::<f64>()).collect();
+        let where_ = format!("line {}", n + 1);
+        let Ok(nums) = nums else {
+            if out.is_empty() && cells.iter().any(|c| c.parse::<f64>().is_err()) && n == 0 {
+                continue; // header
+            }
+            return Err(HiloError::config(
+                file,
+                where_,
+                "expected numbers `t, fx, fy[, fz]`",
+            ));
+        };
+        if !(3..=4).contains(&nums.len()) {
+            return Err(HiloError::config(
+                file,
+                where_,
+                format!(
+                    "expected 3 or 4 columns (t, fx, fy[, fz]), found {}",
+                    nums.len()
+                ),
+            ));
+        }
+        if nums.iter().any(|x| !x.is_finite()) {
+            return Err(HiloError::config(file, where_, "values must be finite"));
+        }
+        if let Some((t_prev, _)) = out.last() {
+            if nums[0] <= *t_prev {
+                return Err(HiloError::config(
+                    file,
+                    where_,
+                    format!("time must increase ({} after {t_prev})", nums[0]),
+                ));
+            }
+        }
+        out.push((nums[0], [nums[1], nums[2], *nums.get(3).unwrap_or(&0.0)]));
+    }
+    if out.is_empty() {
+        return Err(HiloError::config(file, "(file)", "no samples"));
+    }
+    Ok(out)
 }
 
 fn default_preset(kind: RobotKind) -> &'static str {
@@ -433,6 +915,94 @@ mod tests {
                 "bad.toml: field `line 1`: invalid TOML",
             ),
             ("run = 5", "field `run`: expected a table, found integer"),
+            (
+                "[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 2]",
+                "field `controller.gamma`: expected 14 values",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1]",
+                "field `controller.gamma[7]`: gain must be > 0",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-joint\"\ntheta_hat0 = 1\ntheta_hat0_fraction = 0.9",
+                "field `controller.theta_hat0`: give either",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-joint\"\ntheta_hat0_fraction = -1",
+                "field `controller.theta_hat0_fraction`: must be ≥ 0",
+            ),
+            (
+                "[controller]\nkind = \"fl-pd\"\ngamma = 1",
+                "field `controller.gamma`: unknown key",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\nkp = 1\n[trajectory]\nkind = \"task-type1\"",
+                "field `controller.kp`: unknown key",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\nsubtask = \"dance\"",
+                "field `controller.subtask`: unknown sub-task",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\ncompare_without_subtask = true",
+                "field `controller.compare_without_subtask`: needs a sub-task",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\nlambda = 0",
+                "field `controller.lambda`: must be > 0",
+            ),
+            (
+                "[controller]\nkind = \"impedance\"\nmodel_stiffness = -3\n[trajectory]\nkind = \"point\"\nx = [1, 2]",
+                "field `controller.model_stiffness`: must be > 0",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"",
+                "field `trajectory.kind`: controller `adaptive-task` needs a task-space trajectory",
+            ),
+            (
+                "[trajectory]\nkind = \"task-type1\"",
+                "field `trajectory.kind`: controller `fl-pd` needs a joint-space trajectory",
+            ),
+            (
+                "[robot]\nname = \"quanser4\"\n[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"point\"\nx = [1, 2]",
+                "field `controller.kind`: controller `impedance` is for the redundant planar4 arm",
+            ),
+            (
+                "[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"point\"",
+                "field `trajectory.x`: missing",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\n[trajectory]\nkind = \"task-cosine\"\noffset = [1, 2, 3]",
+                "field `trajectory.offset`: expected 2 values",
+            ),
+            (
+                "[external_force]\nkind = \"wind\"",
+                "field `external_force.kind`: unknown external force",
+            ),
+            (
+                "[external_force]\nkind = \"step\"",
+                "field `external_force.force`: missing",
+            ),
+            (
+                "[external_force]\nkind = \"step\"\nforce = [1]",
+                "field `external_force.force`: expected 2 or 3 values",
+            ),
+            (
+                "[external_force]\nkind = \"step\"\nforce = [1, 2]\nstart_s = 2\nend_s = 1",
+                "field `external_force.end_s`: must be > start_s",
+            ),
+            (
+                "[external_force]\nkind = \"pulse-train\"\nforce = [1, 2]\nperiod_s = 1\nwidth_s = 2",
+                "field `external_force.width_s`: must be ≤ period_s",
+            ),
+            (
+                "[external_force]\nkind = \"csv\"\nfile = \"/nonexistent/f.csv\"",
+                "field `external_force.file`: /nonexistent/f.csv: cannot read",
+            ),
+            (
+                "[external_force]\nkind = \"step\"\nforce = [1, 2]\ncolour = 3",
+                "field `external_force.colour`: unknown key",
+            ),
         ];
         for (text, want) in cases {
             let got = err_of(text);
@@ -442,6 +1012,79 @@ mod tests {
             );
             assert!(!got.contains('\n'), "error must be one line: {got:?}");
         }
+    }
+
+    #[test]
+    fn force_csv_is_parsed_and_its_errors_name_the_line() {
+        let ok = parse_force_csv(
+            "t, fx, fy\n0, 0, 0\n1.5, 2, -1 # push\n\n2, 0, 0, 3\n",
+            "f.csv",
+        )
+        .unwrap();
+        assert_eq!(
+            ok,
+            vec![
+                (0.0, [0.0; 3]),
+                (1.5, [2.0, -1.0, 0.0]),
+                (2.0, [0.0, 0.0, 3.0])
+            ]
+        );
+        let cases: &[(&str, &str)] = &[
+            (
+                "0, 1, 2\n0, 1, 2",
+                "f.csv: field `line 2`: time must increase",
+            ),
+            ("0, 1\n", "f.csv: field `line 1`: expected 3 or 4 columns"),
+            (
+                "0, 1, 2\n1, x, 2",
+                "f.csv: field `line 2`: expected numbers",
+            ),
+            ("# nothing\n", "f.csv: field `(file)`: no samples"),
+        ];
+        for (text, want) in cases {
+            let got = parse_force_csv(text, "f.csv").unwrap_err().to_string();
+            assert!(got.contains(want), "{text:?}: got {got}, want {want}");
+        }
+    }
+
+    #[test]
+    fn seed_task_trajectories_and_new_controllers_parse() {
+        let s = Scenario::from_toml_str(
+            "[controller]\nkind = \"adaptive-task\"\nsubtask = \"eq4\"\ngamma = 2\n[trajectory]\nkind = \"task-type1\"\n[external_force]\nkind = \"step\"\nforce = [1, 2]",
+            "x.toml",
+            None,
+        )
+        .unwrap();
+        assert_eq!(s.trajectory, TrajectoryConfig::task_type1());
+        assert_eq!(
+            s.controller.subtask,
+            SubTask::Linear {
+                gain: 0.1,
+                a: [1.0, -2.0, -0.9, 1.4]
+            }
+        );
+        let ad = s.controller.adaptation.unwrap();
+        assert_eq!(ad.gamma, vec![2.0; 14]);
+        assert_eq!(ad.theta_hat0, ThetaHat0::Fraction(0.9));
+        assert_eq!(
+            s.external_force,
+            ExternalForce::Step {
+                start_s: 0.0,
+                end_s: None,
+                force: [1.0, 2.0, 0.0]
+            }
+        );
+        let q = Scenario::from_toml_str(
+            "[robot]\nname = \"quanser4\"\n[controller]\nkind = \"adaptive-joint\"\ntheta_hat0 = 0.5",
+            "q.toml",
+            None,
+        )
+        .unwrap();
+        let ad = q.controller.adaptation.unwrap();
+        assert_eq!(
+            ad.theta_hat0,
+            ThetaHat0::Values(vec![0.5; crate::model::QUANSER4_NP])
+        );
     }
 
     #[test]
