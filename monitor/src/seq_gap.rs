@@ -11,19 +11,36 @@ pub struct SeqGap {
 }
 
 impl SeqGap {
-    pub fn observe(&mut self, run: u64, seq: u64) {
+    /// Count one sample; returns how many were missing just before it (0: none).
+    pub fn observe(&mut self, run: u64, seq: u64) -> u64 {
         self.received += 1;
         if run != self.run {
             self.run = run;
             self.last = Some(seq);
-            return;
+            return 0;
         }
-        match self.last {
-            Some(l) if seq > l => self.lost += seq - l - 1,
+        let missing = match self.last {
+            Some(l) if seq > l => seq - l - 1,
             // A repeated seq (the plant re-sends while waiting) is not a loss.
-            _ => {}
-        }
+            _ => 0,
+        };
+        self.lost += missing;
         self.last = Some(self.last.map_or(seq, |l| l.max(seq)));
+        missing
+    }
+
+    /// True if `seq` of `run` would be a sample not seen before (not a repeat).
+    pub fn is_new(&self, run: u64, seq: u64) -> bool {
+        run != self.run || self.last.is_none_or(|l| seq > l)
+    }
+
+    /// The highest seq seen of the current run.
+    pub fn last(&self) -> Option<u64> {
+        self.last
+    }
+
+    pub fn run(&self) -> u64 {
+        self.run
     }
 }
 

@@ -1,0 +1,107 @@
+//! `hilo monitor [--session S]`: join the session, then show the live terminal view
+//! (on a terminal) or print status lines (`--headless`, or no TTY), record and log
+//! while doing so, and write the report at exit.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use shared::args::CommonArgs;
+use shared::error::{HiloError, Result};
+use shared::report::write_json;
+use shared::signals;
+
+use crate::live::{Live, Outputs};
+
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct MonitorArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Status line interval, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub interval: f64,
+    /// Keep running after the plant's final state.
+    #[arg(long)]
+    pub stay: bool,
+    /// Print no status lines (only the final summary).
+    #[arg(long)]
+    pub quiet: bool,
+    /// Status lines instead of the live terminal view (also the case without a TTY).
+    #[arg(long)]
+    pub headless: bool,
+    /// Record every message to this MCAP file (JSON channels; gaps on `/gap`).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Write HdrHistogram interval logs (round trip, compute; one interval a second).
+    #[arg(long, value_name = "FILE")]
+    pub hlog: Option<PathBuf>,
+    /// Create this file once subscribed (used by `hilo run`).
+    #[arg(long, value_name = "PATH", hide = true)]
+    pub ready_file: Option<PathBuf>,
+    /// On `q`, ask the parent process (the `hilo run` that started us) to stop the run.
+    #[arg(long, hide = true)]
+    pub stop_parent_on_quit: bool,
+}
+
+impl MonitorArgs {
+    fn outputs(&self) -> Outputs {
+        Outputs {
+            record: self.record.clone(),
+            hlog: self.hlog.clone(),
+            ready_file: self.ready_file.clone(),
+        }
+    }
+}
+
+pub fn run(args: &MonitorArgs) -> Result<()> {
+    let common = &args.common;
+    // The scenario is only used to validate the options the launcher forwards.
+    let sc = common.load_scenario()?;
+    if !(args.interval.is_finite() && args.interval > 0.0) {
+        return Err(HiloError::Usage(format!(
+            "--interval {}: must be > 0",
+            args.interval
+        )));
+    }
+    signals::install();
+    let comment = format!(
+        "hilo monitor, session `{}`, scenario `{}`",
+        common.session, sc.name
+    );
+    let mut live = Live::open(&common.session, &args.outputs(), &comment)?;
+    let tty = std::io::stdout().is_terminal() && std::io::stdin().is_terminal();
+    if args.headless || !tty {
+        crate::headless::watch(&mut live, args)?;
+    } else {
+        let quit = crate::tui::watch(&mut live, args)?;
+        if quit && args.stop_parent_on_quit {
+            // SAFETY: kill on our parent's pid (the launcher), which stops the run as Ctrl-C would.
+            unsafe { libc::kill(libc::getppid(), libc::SIGTERM) };
+        }
+    }
+    let gaps = live.gaps;
+    let recording = live.recording();
+    let report = live.finish()?;
+    eprintln!(
+        "monitor: done: {} states, {} torques, {} telemetry received, {} lost{}",
+        report.states_received,
+        report.torques_received,
+        report.telemetry_received,
+        report.lost_samples,
+        if recording {
+            format!(
+                "; recorded to {} with {gaps} gap(s)",
+                args.record
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            )
+        } else {
+            String::new()
+        }
+    );
+    if let Some(path) = &common.report {
+        write_json(path, &report)
+            .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;
+    }
+    Ok(())
+}

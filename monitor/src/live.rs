@@ -1,0 +1,249 @@
+//! The monitor's side of the session: its subscriptions and one poll that drains every
+//! queue into the model, the recording and the histogram log.
+//!
+//! The loop never waits for a monitor: its queues (`MONITOR_BUFFER` = 1024 deep)
+//! overflow safely, oldest first. A monitor that lags therefore loses samples; each
+//! hole shows as a sequence gap, is counted, and (when recording) is written to the
+//! recording's `/gap` channel.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use shared::clock::now_ns;
+use shared::error::{HiloError, Result};
+use shared::messages::{PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use shared::report::MonitorReport;
+use shared::session::{self, Session, Sub, MONITOR_BUFFER};
+
+use crate::hlog::{HlogWriter, TAG_COMPUTE, TAG_ROUND_TRIP};
+use crate::model::Model;
+use crate::record::Recorder;
+use crate::wire::GapRec;
+
+/// Where the monitor writes, besides the screen.
+#[derive(Clone, Debug, Default)]
+pub struct Outputs {
+    pub record: Option<PathBuf>,
+    pub hlog: Option<PathBuf>,
+    /// Created once the subscriptions exist (the launcher waits for it before it
+    /// starts the plant, so a recording starts at cycle 0).
+    pub ready_file: Option<PathBuf>,
+}
+
+struct Ports {
+    state: Sub<StateMsg>,
+    torque: Sub<TorqueMsg>,
+    telemetry: Sub<TelemetryMsg>,
+    stats: Sub<StatsMsg>,
+    info: Sub<PlantInfoMsg>,
+}
+
+pub struct Live {
+    ports: Ports,
+    pub model: Model,
+    rec: Option<Recorder>,
+    hlog: Option<HlogWriter>,
+    interval_start: u64,
+    /// Gaps seen in any stream (state, torque, telemetry), and samples missing in them.
+    pub gaps: u64,
+    pub gap_samples: u64,
+    _sess: Session,
+}
+
+/// Interval of the latency histograms ("last second" and `--hlog`).
+const INTERVAL_NS: u64 = 1_000_000_000;
+
+impl Live {
+    pub fn open(session_name: &str, out: &Outputs, comment: &str) -> Result<Live> {
+        let sess = Session::join(session_name, "monitor")?;
+        let n = |leaf: &str| session::service_name(&sess.name, leaf);
+        let ports = Ports {
+            state: session::subscriber(&sess.state()?, &n("state"), MONITOR_BUFFER)?,
+            torque: session::subscriber(&sess.torque()?, &n("torque"), MONITOR_BUFFER)?,
+            telemetry: session::subscriber(&sess.telemetry()?, &n("telemetry"), MONITOR_BUFFER)?,
+            stats: session::subscriber(&sess.stats()?, &n("stats"), 64)?,
+            info: session::subscriber(&sess.plant_info()?, &n("plant_info"), 1)?,
+        };
+        let rec = match &out.record {
+            Some(p) => Some(Recorder::create(p)?),
+            None => None,
+        };
+        let now = now_ns();
+        let hlog = match &out.hlog {
+            Some(p) => Some(HlogWriter::create(p, now, comment)?),
+            None => None,
+        };
+        if let Some(p) = &out.ready_file {
+            std::fs::write(p, b"ready\n")
+                .map_err(|e| HiloError::Io(format!("{}: {e}", p.display())))?;
+        }
+        Ok(Live {
+            ports,
+            model: Model::default(),
+            rec,
+            hlog,
+            interval_start: now,
+            gaps: 0,
+            gap_samples: 0,
+            _sess: sess,
+        })
+    }
+
+    /// How long to sleep between polls: short while every sample must be kept.
+    pub fn poll_period(&self) -> Duration {
+        if self.rec.is_some() || self.hlog.is_some() {
+            Duration::from_micros(500)
+        } else {
+            Duration::from_millis(2)
+        }
+    }
+
+    pub fn recording(&self) -> bool {
+        self.rec.is_some()
+    }
+
+    fn gap(
+        &mut self,
+        stream: &str,
+        run_id: u64,
+        next_seq: u64,
+        missing: u64,
+        drained: u64,
+        now: u64,
+    ) -> Result<()> {
+        self.gaps += 1;
+        self.gap_samples += missing;
+        if let Some(r) = &mut self.rec {
+            r.gap(&GapRec {
+                stream: stream.into(),
+                run_id,
+                after_seq: next_seq.saturating_sub(missing + 1),
+                next_seq,
+                missing,
+                drained,
+                t_ns: now,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Drain every queue once. Returns the number of messages taken.
+    pub fn poll(&mut self) -> Result<usize> {
+        let now = now_ns();
+        let mut taken = 0usize;
+        while let Ok(Some(s)) = self.ports.info.receive() {
+            let p = *s;
+            drop(s);
+            self.model.on_info(&p);
+            if let Some(r) = &mut self.rec {
+                r.plant_info(&p, now)?;
+            }
+            taken += 1;
+        }
+        // Order matters for stamping: a cycle's torque is published before its telemetry.
+        let mut drained = 0u64;
+        let mut holes = Vec::new();
+        while let Ok(Some(s)) = self.ports.state.receive() {
+            let m = *s;
+            drop(s);
+            drained += 1;
+            let missing = self.model.on_state(&m, now);
+            if missing > 0 {
+                holes.push((m.run_id, m.seq, missing));
+            }
+            if let Some(r) = &mut self.rec {
+                r.state(&m)?;
+            }
+        }
+        for (run, seq, missing) in holes.drain(..) {
+            self.gap("state", run, seq, missing, drained, now)?;
+        }
+        taken += drained as usize;
+        drained = 0;
+        while let Ok(Some(s)) = self.ports.torque.receive() {
+            let m = *s;
+            drop(s);
+            drained += 1;
+            let missing = self.model.on_torque(&m, now);
+            if missing > 0 {
+                holes.push((m.run_id, m.seq, missing));
+            }
+            if let Some(r) = &mut self.rec {
+                r.torque(&m)?;
+            }
+        }
+        for (run, seq, missing) in holes.drain(..) {
+            self.gap("torque", run, seq, missing, drained, now)?;
+        }
+        taken += drained as usize;
+        drained = 0;
+        while let Ok(Some(s)) = self.ports.telemetry.receive() {
+            let m = *s;
+            drop(s);
+            drained += 1;
+            let missing = self.model.on_telemetry(&m, now);
+            if missing > 0 {
+                holes.push((0, m.seq, missing));
+            }
+            if let Some(r) = &mut self.rec {
+                r.telemetry(&m, now)?;
+            }
+        }
+        for (run, seq, missing) in holes.drain(..) {
+            self.gap("telemetry", run, seq, missing, drained, now)?;
+        }
+        taken += drained as usize;
+        while let Ok(Some(s)) = self.ports.stats.receive() {
+            let m = *s;
+            drop(s);
+            self.model.on_stats(&m);
+            if let Some(r) = &mut self.rec {
+                r.stats(&m)?;
+            }
+            taken += 1;
+        }
+        if now.saturating_sub(self.interval_start) >= INTERVAL_NS {
+            self.close_interval(now)?;
+        }
+        Ok(taken)
+    }
+
+    fn close_interval(&mut self, now: u64) -> Result<()> {
+        if let Some(h) = &mut self.hlog {
+            h.interval(
+                self.interval_start,
+                now,
+                &[
+                    (TAG_ROUND_TRIP, self.model.round_trip.cur.inner()),
+                    (TAG_COMPUTE, self.model.compute.cur.inner()),
+                ],
+            )?;
+        }
+        self.model.round_trip.rotate();
+        self.model.compute.rotate();
+        self.interval_start = now;
+        Ok(())
+    }
+
+    /// Take what is still queued, close the last interval and the recording.
+    pub fn finish(mut self) -> Result<MonitorReport> {
+        self.poll()?;
+        let now = now_ns();
+        self.close_interval(now)?;
+        let report = MonitorReport {
+            states_received: self.model.states.received,
+            torques_received: self.model.torques.received,
+            telemetry_received: self.model.telemetry.received,
+            // Telemetry seq gaps may be states the controller skipped; state gaps are ours.
+            lost_samples: self.model.states.lost,
+        };
+        if let Some(r) = self.rec.take() {
+            r.finish(&[
+                ("lost_states", self.model.states.lost.to_string()),
+                ("lost_torques", self.model.torques.lost.to_string()),
+                ("lost_telemetry", self.model.telemetry.lost.to_string()),
+            ])?;
+        }
+        Ok(report)
+    }
+}

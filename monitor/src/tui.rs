@@ -1,0 +1,440 @@
+//! The live terminal view (ratatui + crossterm): Θ̂ beside Θ, convergence charts,
+//! tracking errors, latency percentiles (last second and cumulative), deadline misses,
+//! fallback state, liveness, lost samples, progress.
+//!
+//! Keys: `q` (or Esc, Ctrl-C) quit — under `hilo run` this stops the run —, `p` pause
+//! the display (data keeps being taken and recorded), `r` reset the statistics, `?` help.
+//! Laid out for 80×24; a smaller terminal gets a compact text view that says so.
+
+use std::time::Duration;
+
+use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{
+    Axis, Block, Borders, Cell, Chart, Clear, Dataset, GraphType, Paragraph, Row, Table, Wrap,
+};
+use ratatui::Frame;
+
+use shared::clock::now_ns;
+use shared::error::{HiloError, Result};
+use shared::histogram::{fmt_ns, Summary};
+use shared::messages::get_str;
+use shared::signals;
+
+use crate::app::MonitorArgs;
+use crate::headless::{age, status_line};
+use crate::live::Live;
+use crate::model::{Liveness, Model, Series};
+
+/// The full layout needs this much.
+pub const MIN_W: u16 = 80;
+pub const MIN_H: u16 = 24;
+const FRAME_NS: u64 = 100_000_000;
+
+fn io(e: std::io::Error) -> HiloError {
+    HiloError::Io(format!("terminal: {e}"))
+}
+
+/// Run the view until the plant's final state (unless `--stay`), a signal, or `q`.
+/// Returns true if the user quit.
+pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<bool> {
+    let mut terminal = ratatui::try_init().map_err(io)?;
+    let result = (|| -> Result<bool> {
+        let mut frozen: Option<Model> = None;
+        let mut next_draw = 0u64;
+        loop {
+            live.poll()?;
+            if signals::stop_requested() || (live.model.finished && !args.stay) {
+                return Ok(false);
+            }
+            let mut redraw = false;
+            while event::poll(Duration::ZERO).map_err(io)? {
+                match event::read().map_err(io)? {
+                    Event::Key(k) if k.kind == KeyEventKind::Press => match k.code {
+                        KeyCode::Char('q') | KeyCode::Esc => return Ok(true),
+                        KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => {
+                            return Ok(true)
+                        }
+                        KeyCode::Char('p') => {
+                            frozen = match frozen {
+                                Some(_) => None,
+                                None => {
+                                    let mut m = live.model.clone();
+                                    m.paused = true;
+                                    Some(m)
+                                }
+                            };
+                            redraw = true;
+                        }
+                        KeyCode::Char('r') => {
+                            live.model.reset();
+                            redraw = true;
+                        }
+                        KeyCode::Char('?') | KeyCode::Char('h') => {
+                            live.model.help = !live.model.help;
+                            if let Some(f) = &mut frozen {
+                                f.help = live.model.help;
+                            }
+                            redraw = true;
+                        }
+                        _ => {}
+                    },
+                    Event::Resize(..) => redraw = true,
+                    _ => {}
+                }
+            }
+            let now = now_ns();
+            if redraw || (frozen.is_none() && now >= next_draw) {
+                next_draw = now + FRAME_NS;
+                let m = frozen.as_ref().unwrap_or(&live.model);
+                terminal.draw(|f| render(f, m, now)).map_err(io)?;
+            }
+            std::thread::sleep(live.poll_period());
+        }
+    })();
+    ratatui::restore();
+    result
+}
+
+fn live_span(name: &str, l: Liveness) -> Span<'static> {
+    let (text, color) = match l {
+        Liveness::NotSeen => (format!("{name}: not seen"), Color::Yellow),
+        Liveness::Alive(a) => (format!("{name}: alive ({})", fmt_ns(a)), Color::Green),
+        Liveness::Stale(a) => (format!("{name}: STALE ({} ago)", fmt_ns(a)), Color::Red),
+        Liveness::Finished => (format!("{name}: finished"), Color::Cyan),
+    };
+    Span::styled(text, Style::default().fg(color))
+}
+
+/// Draw the whole view for `m` at monitor time `now`.
+pub fn render(f: &mut Frame, m: &Model, now: u64) {
+    let area = f.area();
+    if area.width < MIN_W || area.height < MIN_H {
+        render_compact(f, m, now, area);
+    } else {
+        render_full(f, m, now, area);
+    }
+    if m.help {
+        render_help(f, area);
+    }
+}
+
+fn header_line(m: &Model) -> Line<'static> {
+    let robot = m
+        .info
+        .map(|i| get_str(&i.robot))
+        .unwrap_or_else(|| "?".into());
+    let scen = m.info.map(|i| get_str(&i.scenario)).unwrap_or_default();
+    let mode = match m.info {
+        Some(i) if i.lockstep != 0 => "lockstep".to_string(),
+        Some(i) => format!("{} Hz", i.rate_hz),
+        None => String::new(),
+    };
+    let t = m.state.map_or(0.0, |s| s.t_sim);
+    let (done, planned) = m.progress();
+    let progress = if planned > 0 {
+        let frac = (done as f64 / planned as f64).clamp(0.0, 1.0);
+        let filled = (frac * 10.0).round() as usize;
+        format!(
+            " [{}{}] {:.0}%",
+            "#".repeat(filled),
+            "-".repeat(10 - filled),
+            frac * 100.0
+        )
+    } else {
+        String::new()
+    };
+    let mut spans = vec![
+        Span::styled(
+            "hilo monitor ",
+            Style::default().add_modifier(Modifier::BOLD),
+        ),
+        Span::raw(format!("{robot} · {scen} · {mode} · t={t:.2} s{progress}")),
+    ];
+    if m.paused {
+        spans.push(Span::styled(
+            "  PAUSED",
+            Style::default().fg(Color::Black).bg(Color::Yellow),
+        ));
+    }
+    Line::from(spans)
+}
+
+fn status_spans(m: &Model, now: u64) -> Line<'static> {
+    let fb = m.fallback_state();
+    let fb_style = match fb {
+        "normal" => Style::default().fg(Color::Green),
+        "-" => Style::default(),
+        _ => Style::default().fg(Color::Red).add_modifier(Modifier::BOLD),
+    };
+    Line::from(vec![
+        live_span("plant", m.plant_liveness(now)),
+        Span::raw("  "),
+        live_span("controller", m.controller_liveness(now)),
+        Span::raw("  fallback: "),
+        Span::styled(fb.to_string(), fb_style),
+        Span::raw(format!("  misses {}  lost {}", m.misses(), m.lost())),
+    ])
+}
+
+/// Rows of the parameter table: (index, θ̂, Θ, relative error).
+pub fn param_rows(m: &Model) -> Vec<(usize, f64, Option<f64>)> {
+    let Some(t) = &m.tel else { return Vec::new() };
+    let n = (t.n_theta as usize).min(t.theta_hat.len());
+    (0..n)
+        .map(|i| {
+            let truth = m
+                .info
+                .filter(|p| (p.n_theta as usize) > i)
+                .map(|p| p.theta[i]);
+            (i + 1, t.theta_hat[i], truth)
+        })
+        .collect()
+}
+
+fn param_table(m: &Model) -> Table<'static> {
+    let rows: Vec<Row> = param_rows(m)
+        .into_iter()
+        .map(|(i, est, truth)| {
+            let (tv, err) = match truth {
+                Some(v) => (
+                    format!("{v:>10.4}"),
+                    if v != 0.0 {
+                        format!("{:>+8.2}%", (est - v) / v.abs() * 100.0)
+                    } else {
+                        format!("{:>+9.2e}", est - v)
+                    },
+                ),
+                None => ("         ?".into(), String::new()),
+            };
+            Row::new(vec![
+                Cell::from(format!("θ{i}")),
+                Cell::from(format!("{est:>10.4}")),
+                Cell::from(tv),
+                Cell::from(err),
+            ])
+        })
+        .collect();
+    let title = if rows.is_empty() {
+        " Θ̂ vs Θ: no estimates (non-adaptive controller) "
+    } else {
+        " Θ̂ vs Θ "
+    };
+    Table::new(
+        rows,
+        [
+            Constraint::Length(4),
+            Constraint::Length(10),
+            Constraint::Length(10),
+            Constraint::Length(10),
+        ],
+    )
+    .header(
+        Row::new(vec!["", "     θ̂", "  Θ (true)", "    error"])
+            .style(Style::default().add_modifier(Modifier::BOLD)),
+    )
+    .block(
+        Block::default()
+            .borders(Borders::TOP | Borders::RIGHT)
+            .title(title),
+    )
+}
+
+fn chart<'a>(title: String, s: &'a Series, color: Color) -> Chart<'a> {
+    let (x0, x1) = match (s.points.first(), s.points.last()) {
+        (Some(a), Some(b)) if b.0 > a.0 => (a.0, b.0),
+        (Some(a), _) => (a.0, a.0 + 1.0),
+        _ => (0.0, 1.0),
+    };
+    let (_, hi) = s.y_range().unwrap_or((0.0, 1.0));
+    let hi = if hi > 0.0 { hi * 1.05 } else { 1.0 };
+    let ds = Dataset::default()
+        .marker(Marker::Braille)
+        .graph_type(GraphType::Line)
+        .style(Style::default().fg(color))
+        .data(&s.points);
+    Chart::new(vec![ds])
+        .block(Block::default().borders(Borders::TOP).title(title))
+        .x_axis(
+            Axis::default()
+                .bounds([x0, x1])
+                .labels([format!("{x0:.1}s"), format!("{x1:.1}s")]),
+        )
+        .y_axis(
+            Axis::default()
+                .bounds([0.0, hi])
+                .labels(["0".to_string(), format!("{hi:.2e}")]),
+        )
+}
+
+fn latency_rows(m: &Model) -> Vec<Row<'static>> {
+    let row = |name: &str, last: Summary, cum: Summary| {
+        Row::new(vec![
+            name.to_string(),
+            fmt_ns(last.p50),
+            fmt_ns(last.p99),
+            fmt_ns(cum.p50),
+            fmt_ns(cum.p99),
+            fmt_ns(cum.p999),
+            fmt_ns(cum.max),
+        ])
+    };
+    vec![
+        row(
+            "round trip",
+            m.round_trip.last.summary(),
+            m.round_trip.cum.summary(),
+        ),
+        row("compute", m.compute.last.summary(), m.compute.cum.summary()),
+    ]
+}
+
+fn latency_table(m: &Model) -> Table<'static> {
+    let w = Constraint::Length(8);
+    Table::new(latency_rows(m), [Constraint::Length(10), w, w, w, w, w, w])
+        .header(
+            Row::new(vec!["", "1s p50", "1s p99", "p50", "p99", "p99.9", "max"])
+                .style(Style::default().add_modifier(Modifier::BOLD)),
+        )
+        .block(
+            Block::default()
+                .borders(Borders::TOP)
+                .title(format!(" latency (n={}) ", m.round_trip.cum.count())),
+        )
+}
+
+fn tracking_lines(m: &Model) -> Vec<Line<'static>> {
+    let Some(t) = &m.tel else {
+        return vec![Line::raw("no telemetry yet")];
+    };
+    let td = (t.task_dim as usize).min(3);
+    let task: f64 = t.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
+    vec![
+        Line::raw(format!(
+            "e_q {:+.1e} {:+.1e} {:+.1e} {:+.1e}",
+            t.joint_err[0], t.joint_err[1], t.joint_err[2], t.joint_err[3]
+        )),
+        Line::raw(format!("‖e_x‖ {task:.2e} m  w {:.3}", t.manipulability)),
+        Line::raw(format!("‖Θ̂̇‖ {:.2e}", t.theta_hat_dot_norm)),
+    ]
+}
+
+fn render_full(f: &mut Frame, m: &Model, now: u64, area: Rect) {
+    let [head, status, middle, bottom, foot] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Length(1),
+        Constraint::Min(10),
+        Constraint::Length(5),
+        Constraint::Length(1),
+    ])
+    .areas(area);
+    f.render_widget(Paragraph::new(header_line(m)), head);
+    f.render_widget(Paragraph::new(status_spans(m, now)), status);
+
+    let [left, right] =
+        Layout::horizontal([Constraint::Length(38), Constraint::Min(20)]).areas(middle);
+    f.render_widget(param_table(m), left);
+    let [c1, c2] =
+        Layout::vertical([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(right);
+    let has_estimates = m.tel.is_some_and(|t| t.n_theta > 0);
+    if has_estimates {
+        let rel = m.rel_err.last().map_or(f64::NAN, |p| p.1);
+        let dot = m.theta_dot.last().map_or(f64::NAN, |p| p.1);
+        f.render_widget(
+            chart(format!(" ‖Θ̂−Θ‖/‖Θ‖ = {rel:.3e} "), &m.rel_err, Color::Cyan),
+            c1,
+        );
+        f.render_widget(
+            chart(format!(" ‖Θ̂̇‖ = {dot:.3e} "), &m.theta_dot, Color::Magenta),
+            c2,
+        );
+    } else {
+        let je = m.joint_err.last().map_or(f64::NAN, |p| p.1);
+        let te = m.task_err.last().map_or(f64::NAN, |p| p.1);
+        f.render_widget(
+            chart(
+                format!(" ‖q_d − q‖ = {je:.3e} rad "),
+                &m.joint_err,
+                Color::Cyan,
+            ),
+            c1,
+        );
+        f.render_widget(
+            chart(
+                format!(" ‖x_d − x‖ = {te:.3e} m "),
+                &m.task_err,
+                Color::Magenta,
+            ),
+            c2,
+        );
+    }
+
+    let [lat, trk] =
+        Layout::horizontal([Constraint::Length(58), Constraint::Min(20)]).areas(bottom);
+    f.render_widget(latency_table(m), lat);
+    f.render_widget(
+        Paragraph::new(tracking_lines(m))
+            .block(Block::default().borders(Borders::TOP).title(" tracking ")),
+        trk,
+    );
+    f.render_widget(
+        Paragraph::new(Line::from(vec![Span::styled(
+            " q quit  p pause  r reset stats  ? help",
+            Style::default().fg(Color::DarkGray),
+        )])),
+        foot,
+    );
+}
+
+fn render_compact(f: &mut Frame, m: &Model, now: u64, area: Rect) {
+    let mut lines = vec![
+        Line::styled(
+            format!(
+                "terminal {}x{} < {MIN_W}x{MIN_H}: compact view (enlarge for the table and charts)",
+                area.width, area.height
+            ),
+            Style::default().fg(Color::Yellow),
+        ),
+        header_line(m),
+        Line::raw(status_line(m, now)),
+        Line::raw(format!(
+            "plant {} · controller {} ago",
+            age(m.plant_liveness(now)),
+            age(m.controller_liveness(now))
+        )),
+    ];
+    if let Some((_, rel)) = m.rel_err.last() {
+        lines.push(Line::raw(format!("‖Θ̂−Θ‖/‖Θ‖ = {rel:.3e}")));
+    }
+    lines.push(Line::raw("q quit  p pause  r reset  ? help"));
+    f.render_widget(Paragraph::new(lines).wrap(Wrap { trim: true }), area);
+}
+
+fn render_help(f: &mut Frame, area: Rect) {
+    let w = area.width.min(52);
+    let h = area.height.min(10);
+    let r = Rect {
+        x: area.x + (area.width - w) / 2,
+        y: area.y + (area.height - h) / 2,
+        width: w,
+        height: h,
+    };
+    f.render_widget(Clear, r);
+    f.render_widget(
+        Paragraph::new(vec![
+            Line::raw("q / Esc   quit (under `hilo run`: stop the run)"),
+            Line::raw("p         pause / resume the display"),
+            Line::raw("r         reset statistics and charts"),
+            Line::raw("?         this help"),
+            Line::raw(""),
+            Line::raw("latency: monitor's own histograms, last 1 s"),
+            Line::raw("and cumulative since start or reset"),
+        ])
+        .wrap(Wrap { trim: false })
+        .block(Block::default().borders(Borders::ALL).title(" help ")),
+        r,
+    );
+}

@@ -1,0 +1,365 @@
+//! The messages as JSON records: what a recording holds, one channel per service.
+//!
+//! Field names are the Rust field names of `shared::messages`; Θ̂ and Θ carry only
+//! their `n_theta` valid entries, fixed strings become strings, and the stats'
+//! histogram summaries are named objects. Each record type has a JSON Schema
+//! (draft 2020-12) so Foxglove and PlotJuggler show typed fields.
+//!
+//! JSON has no NaN/Inf: a non-finite float is written as `null` (serde_json's rule)
+//! and read back as NaN.
+
+use serde::{Deserialize, Deserializer, Serialize};
+use serde_json::{json, Value};
+
+use shared::histogram::Summary;
+use shared::messages::{
+    get_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
+};
+
+/// Deserialize a float that may have been written as `null` (non-finite).
+fn nan_or<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+fn nan_vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v: Vec<Option<f64>> = Vec::deserialize(d)?;
+    Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StateRec {
+    pub seq: u64,
+    pub run_id: u64,
+    #[serde(deserialize_with = "nan_or")]
+    pub t_sim: f64,
+    pub t_tick_ns: u64,
+    pub t_pub_ns: u64,
+    #[serde(deserialize_with = "nan_vec")]
+    pub q: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub qd: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub tau_applied: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub f_ext: Vec<f64>,
+    pub flags: u32,
+    pub prev_round_trip_ns: u64,
+}
+
+impl From<&StateMsg> for StateRec {
+    fn from(s: &StateMsg) -> Self {
+        StateRec {
+            seq: s.seq,
+            run_id: s.run_id,
+            t_sim: s.t_sim,
+            t_tick_ns: s.t_tick_ns,
+            t_pub_ns: s.t_pub_ns,
+            q: s.q.to_vec(),
+            qd: s.qd.to_vec(),
+            tau_applied: s.tau_applied.to_vec(),
+            f_ext: s.f_ext.to_vec(),
+            flags: s.flags,
+            prev_round_trip_ns: s.prev_round_trip_ns,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TorqueRec {
+    pub seq: u64,
+    pub run_id: u64,
+    pub t_state_pub_ns: u64,
+    pub t_recv_ns: u64,
+    pub t_compute_start_ns: u64,
+    pub t_compute_end_ns: u64,
+    #[serde(deserialize_with = "nan_vec")]
+    pub tau: Vec<f64>,
+    pub controller_id: u64,
+}
+
+impl From<&TorqueMsg> for TorqueRec {
+    fn from(t: &TorqueMsg) -> Self {
+        TorqueRec {
+            seq: t.seq,
+            run_id: t.run_id,
+            t_state_pub_ns: t.t_state_pub_ns,
+            t_recv_ns: t.t_recv_ns,
+            t_compute_start_ns: t.t_compute_start_ns,
+            t_compute_end_ns: t.t_compute_end_ns,
+            tau: t.tau.to_vec(),
+            controller_id: t.controller_id,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TelemetryRec {
+    pub seq: u64,
+    #[serde(deserialize_with = "nan_or")]
+    pub t_sim: f64,
+    #[serde(deserialize_with = "nan_vec")]
+    pub theta_hat: Vec<f64>,
+    pub task_dim: u32,
+    #[serde(deserialize_with = "nan_or")]
+    pub theta_hat_dot_norm: f64,
+    #[serde(deserialize_with = "nan_vec")]
+    pub q_des: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub joint_err: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub x: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub x_des: Vec<f64>,
+    #[serde(deserialize_with = "nan_vec")]
+    pub task_err: Vec<f64>,
+    #[serde(deserialize_with = "nan_or")]
+    pub manipulability: f64,
+    pub compute_ns: u64,
+}
+
+impl From<&TelemetryMsg> for TelemetryRec {
+    fn from(t: &TelemetryMsg) -> Self {
+        let n = (t.n_theta as usize).min(t.theta_hat.len());
+        TelemetryRec {
+            seq: t.seq,
+            t_sim: t.t_sim,
+            theta_hat: t.theta_hat[..n].to_vec(),
+            task_dim: t.task_dim,
+            theta_hat_dot_norm: t.theta_hat_dot_norm,
+            q_des: t.q_des.to_vec(),
+            joint_err: t.joint_err.to_vec(),
+            x: t.x.to_vec(),
+            x_des: t.x_des.to_vec(),
+            task_err: t.task_err.to_vec(),
+            manipulability: t.manipulability,
+            compute_ns: t.compute_ns,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantInfoRec {
+    pub run_id: u64,
+    pub start_ns: u64,
+    pub robot: String,
+    pub scenario: String,
+    #[serde(deserialize_with = "nan_vec")]
+    pub theta: Vec<f64>,
+    pub task_dim: u32,
+    pub rate_hz: f64,
+    pub dt: f64,
+    pub substeps: u32,
+    pub lockstep: u32,
+    pub planned_cycles: u64,
+}
+
+impl From<&PlantInfoMsg> for PlantInfoRec {
+    fn from(p: &PlantInfoMsg) -> Self {
+        let n = (p.n_theta as usize).min(p.theta.len());
+        PlantInfoRec {
+            run_id: p.run_id,
+            start_ns: p.start_ns,
+            robot: get_str(&p.robot),
+            scenario: get_str(&p.scenario),
+            theta: p.theta[..n].to_vec(),
+            task_dim: p.task_dim,
+            rate_hz: p.rate_hz,
+            dt: p.dt,
+            substeps: p.substeps,
+            lockstep: p.lockstep,
+            planned_cycles: p.planned_cycles,
+        }
+    }
+}
+
+/// The stats' histogram summaries by name (the `stat::*` indices).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StatsHists {
+    pub round_trip: Summary,
+    pub transport_out: Summary,
+    pub transport_back: Summary,
+    pub wake_latency: Summary,
+    pub period_jitter: Summary,
+    pub compute: Summary,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StatsRec {
+    /// `plant` or `controller`.
+    pub role: String,
+    pub t_ns: u64,
+    pub cycles: u64,
+    pub deadline_misses: u64,
+    pub fallback_cycles: u64,
+    pub rejected_torques: u64,
+    pub hist: StatsHists,
+}
+
+impl From<&StatsMsg> for StatsRec {
+    fn from(s: &StatsMsg) -> Self {
+        let h = |i: usize| Summary::from(s.hist[i]);
+        StatsRec {
+            role: match s.role {
+                role::PLANT => "plant".into(),
+                role::CONTROLLER => "controller".into(),
+                r => format!("role{r}"),
+            },
+            t_ns: s.t_ns,
+            cycles: s.cycles,
+            deadline_misses: s.deadline_misses,
+            fallback_cycles: s.fallback_cycles,
+            rejected_torques: s.rejected_torques,
+            hist: StatsHists {
+                round_trip: h(stat::ROUND_TRIP),
+                transport_out: h(stat::TRANSPORT_OUT),
+                transport_back: h(stat::TRANSPORT_BACK),
+                wake_latency: h(stat::WAKE_LATENCY),
+                period_jitter: h(stat::PERIOD_JITTER),
+                compute: h(stat::COMPUTE),
+            },
+        }
+    }
+}
+
+/// A hole in a recorded stream: the monitor lagged (its queue overflowed) or attached
+/// late; the samples `after_seq+1 ..= next_seq-1` of `stream` are not in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GapRec {
+    /// `state`, `torque` or `telemetry`.
+    pub stream: String,
+    pub run_id: u64,
+    pub after_seq: u64,
+    pub next_seq: u64,
+    pub missing: u64,
+    /// Samples drained from that queue in the poll that saw the gap (= the queue
+    /// depth when it overflowed).
+    pub drained: u64,
+    /// Monitor's clock when it saw the gap, ns.
+    pub t_ns: u64,
+}
+
+fn num_array(desc: &str) -> Value {
+    json!({"type": "array", "items": {"type": ["number", "null"]}, "description": desc})
+}
+fn int(desc: &str) -> Value {
+    json!({"type": "integer", "description": desc})
+}
+fn num(desc: &str) -> Value {
+    json!({"type": ["number", "null"], "description": desc})
+}
+fn object(title: &str, props: Value) -> Value {
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": title,
+        "type": "object",
+        "properties": props,
+    })
+}
+fn summary_schema() -> Value {
+    let mut props = serde_json::Map::new();
+    for k in ["p50", "p90", "p99", "p999", "p9999", "max", "count"] {
+        props.insert(k.into(), int("ns (count: samples)"));
+    }
+    json!({"type": "object", "properties": props})
+}
+
+/// (topic, schema name, JSON Schema) of every channel a recording has.
+pub fn schemas() -> Vec<(&'static str, &'static str, Value)> {
+    vec![
+        (
+            TOPIC_STATE,
+            "hilo.State",
+            object(
+                "hilo.State",
+                json!({
+                    "seq": int("tick k"), "run_id": int("plant run"), "t_sim": num("simulated time, s"),
+                    "t_tick_ns": int("scheduled tick, CLOCK_MONOTONIC ns (0 in lockstep)"),
+                    "t_pub_ns": int("publish time p_k, CLOCK_MONOTONIC ns"),
+                    "q": num_array("joint angles, rad"), "qd": num_array("joint velocities, rad/s"),
+                    "tau_applied": num_array("torque integrated over the previous period, N·m"),
+                    "f_ext": num_array("measured end-effector force, N"),
+                    "flags": int("1 fallback, 2 safe mode, 4 lockstep, 8 final"),
+                    "prev_round_trip_ns": int("round trip of cycle seq-1, ns (0: none)"),
+                }),
+            ),
+        ),
+        (
+            TOPIC_TORQUE,
+            "hilo.Torque",
+            object(
+                "hilo.Torque",
+                json!({
+                    "seq": int("state seq answered"), "run_id": int("plant run"),
+                    "t_state_pub_ns": int("p_k"), "t_recv_ns": int("r_k"),
+                    "t_compute_start_ns": int("c0_k"), "t_compute_end_ns": int("c1_k"),
+                    "tau": num_array("commanded torque, N·m"), "controller_id": int("controller run"),
+                }),
+            ),
+        ),
+        (
+            TOPIC_TELEMETRY,
+            "hilo.Telemetry",
+            object(
+                "hilo.Telemetry",
+                json!({
+                    "seq": int("state seq"), "t_sim": num("s"),
+                    "theta_hat": num_array("parameter estimates"),
+                    "task_dim": int("task-space dimension"),
+                    "theta_hat_dot_norm": num("‖dΘ̂/dt‖"),
+                    "q_des": num_array("rad"), "joint_err": num_array("q_des − q, rad"),
+                    "x": num_array("end effector, m"), "x_des": num_array("desired end effector, m"),
+                    "task_err": num_array("x_des − x, m"), "manipulability": num("√det(J Jᵀ)"),
+                    "compute_ns": int("torque computation, ns"),
+                }),
+            ),
+        ),
+        (
+            TOPIC_STATS,
+            "hilo.Stats",
+            object(
+                "hilo.Stats",
+                json!({
+                    "role": {"type": "string"}, "t_ns": int("CLOCK_MONOTONIC ns"),
+                    "cycles": int(""), "deadline_misses": int(""), "fallback_cycles": int(""),
+                    "rejected_torques": int(""),
+                    "hist": {"type": "object", "properties": {
+                        "round_trip": summary_schema(), "transport_out": summary_schema(),
+                        "transport_back": summary_schema(), "wake_latency": summary_schema(),
+                        "period_jitter": summary_schema(), "compute": summary_schema(),
+                    }},
+                }),
+            ),
+        ),
+        (
+            TOPIC_PLANT_INFO,
+            "hilo.PlantInfo",
+            object(
+                "hilo.PlantInfo",
+                json!({
+                    "run_id": int(""), "start_ns": int(""), "robot": {"type": "string"},
+                    "scenario": {"type": "string"}, "theta": num_array("true parameters Θ"),
+                    "task_dim": int(""), "rate_hz": num(""), "dt": num("s"), "substeps": int(""),
+                    "lockstep": int(""), "planned_cycles": int("0: until stopped"),
+                }),
+            ),
+        ),
+        (
+            TOPIC_GAP,
+            "hilo.Gap",
+            object(
+                "hilo.Gap",
+                json!({
+                    "stream": {"type": "string"}, "run_id": int(""), "after_seq": int(""),
+                    "next_seq": int(""), "missing": int("samples not recorded"),
+                    "drained": int("samples drained in that poll"), "t_ns": int("monitor clock"),
+                }),
+            ),
+        ),
+    ]
+}
+
+pub const TOPIC_STATE: &str = "/state";
+pub const TOPIC_TORQUE: &str = "/torque";
+pub const TOPIC_TELEMETRY: &str = "/telemetry";
+pub const TOPIC_STATS: &str = "/stats";
+pub const TOPIC_PLANT_INFO: &str = "/plant_info";
+pub const TOPIC_GAP: &str = "/gap";
