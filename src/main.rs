@@ -2,6 +2,7 @@
 //! as three OS processes (re-executing this binary as `hilo plant|controller|monitor`),
 //! supervises them, and writes the run summary. `cargo run --release` = `hilo run`.
 
+mod clean;
 mod launcher;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,8 @@ struct Cli {
 enum Command {
     /// Run a scenario: plant, controller and monitor as three processes.
     Run(launcher::RunArgs),
+    /// List a session's processes and remove resources left by dead ones.
+    Clean(clean::CleanArgs),
     /// The plant role (simulator) and its offline tools: see `hilo plant --help`.
     #[command(disable_help_flag = true)]
     Plant {
@@ -71,6 +74,7 @@ fn main() {
     let code = match cli.command {
         None => launcher::run(&launcher::RunArgs::default()),
         Some(Command::Run(a)) => launcher::run(&a),
+        Some(Command::Clean(a)) => clean::run(&a),
         Some(Command::Plant { .. })
         | Some(Command::Controller { .. })
         | Some(Command::Monitor { .. }) => {

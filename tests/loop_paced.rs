@@ -77,6 +77,7 @@ fn paced_one_kilohertz_for_two_seconds_writes_a_consistent_summary() {
 #[test]
 fn two_sessions_at_once_do_not_see_each_other() {
     let (sa, sb) = (session("iso-a"), session("iso-b"));
+    let (sa2, sb2) = (sa.clone(), sb.clone());
     let dir = tmpdir("iso");
     let (pa, pb) = (dir.join("a.json"), dir.join("b.json"));
     let (pa_s, pb_s) = (pa.display().to_string(), pb.display().to_string());
@@ -131,4 +132,6 @@ fn two_sessions_at_once_do_not_see_each_other() {
         assert_eq!(v["stale_torques"], 0, "a foreign torque arrived: {v}");
         assert_eq!(v["duplicate_torques"], 0, "{v}");
     }
+    remove_session_files(&sa2);
+    remove_session_files(&sb2);
 }
