@@ -293,46 +293,44 @@ fn latency_rows(m: &Model) -> Vec<Row<'static>> {
 }
 
 fn latency_table(m: &Model) -> Table<'static> {
-    let w = Constraint::Length(8);
+    let w = Constraint::Length(9);
     Table::new(latency_rows(m), [Constraint::Length(10), w, w, w, w, w, w])
         .header(
-            Row::new(vec!["", "1s p50", "1s p99", "p50", "p99", "p99.9", "max"])
+            Row::new(vec!["", "1 s p50", "1 s p99", "p50", "p99", "p99.9", "max"])
                 .style(Style::default().add_modifier(Modifier::BOLD)),
         )
-        .block(
-            Block::default()
-                .borders(Borders::TOP)
-                .title(format!(" latency (n={}) ", m.round_trip.cum.count())),
-        )
+        .block(Block::default().borders(Borders::TOP).title(format!(
+            " latency: last second | cumulative (n={}) ",
+            m.round_trip.cum.count()
+        )))
 }
 
-fn tracking_lines(m: &Model) -> Vec<Line<'static>> {
+fn tracking_line(m: &Model) -> Line<'static> {
     let Some(t) = &m.tel else {
-        return vec![Line::raw("no telemetry yet")];
+        return Line::raw("tracking: no telemetry yet");
     };
     let td = (t.task_dim as usize).min(3);
     let task: f64 = t.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
-    vec![
-        Line::raw(format!(
-            "e_q {:+.1e} {:+.1e} {:+.1e} {:+.1e}",
-            t.joint_err[0], t.joint_err[1], t.joint_err[2], t.joint_err[3]
-        )),
-        Line::raw(format!("‖e_x‖ {task:.2e} m  w {:.3}", t.manipulability)),
-        Line::raw(format!("‖Θ̂̇‖ {:.2e}", t.theta_hat_dot_norm)),
-    ]
+    let joint: f64 = t.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt();
+    Line::raw(format!(
+        "tracking: ‖q_d−q‖ {joint:.2e} rad  ‖x_d−x‖ {task:.2e} m  w {:.3}  ‖Θ̂̇‖ {:.2e}",
+        t.manipulability, t.theta_hat_dot_norm
+    ))
 }
 
 fn render_full(f: &mut Frame, m: &Model, now: u64, area: Rect) {
-    let [head, status, middle, bottom, foot] = Layout::vertical([
+    let [head, status, track, middle, bottom, foot] = Layout::vertical([
+        Constraint::Length(1),
         Constraint::Length(1),
         Constraint::Length(1),
         Constraint::Min(10),
-        Constraint::Length(5),
+        Constraint::Length(4),
         Constraint::Length(1),
     ])
     .areas(area);
     f.render_widget(Paragraph::new(header_line(m)), head);
     f.render_widget(Paragraph::new(status_spans(m, now)), status);
+    f.render_widget(Paragraph::new(tracking_line(m)), track);
 
     let [left, right] =
         Layout::horizontal([Constraint::Length(38), Constraint::Min(20)]).areas(middle);
@@ -372,14 +370,7 @@ fn render_full(f: &mut Frame, m: &Model, now: u64, area: Rect) {
         );
     }
 
-    let [lat, trk] =
-        Layout::horizontal([Constraint::Length(58), Constraint::Min(20)]).areas(bottom);
-    f.render_widget(latency_table(m), lat);
-    f.render_widget(
-        Paragraph::new(tracking_lines(m))
-            .block(Block::default().borders(Borders::TOP).title(" tracking ")),
-        trk,
-    );
+    f.render_widget(latency_table(m), bottom);
     f.render_widget(
         Paragraph::new(Line::from(vec![Span::styled(
             " q quit  p pause  r reset stats  ? help",
@@ -437,4 +428,103 @@ fn render_help(f: &mut Frame, area: Rect) {
         .block(Block::default().borders(Borders::ALL).title(" help ")),
         r,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+    use shared::messages::{put_str, PlantInfoMsg, StateMsg, TelemetryMsg};
+
+    fn text(t: &Terminal<TestBackend>) -> String {
+        let buf = t.backend().buffer();
+        let mut s = String::new();
+        for y in 0..buf.area.height {
+            for x in 0..buf.area.width {
+                s.push_str(buf[(x, y)].symbol());
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    fn model(now: u64) -> Model {
+        let mut m = Model::default();
+        let mut info = PlantInfoMsg::zeroed();
+        put_str(&mut info.robot, "planar4");
+        put_str(&mut info.scenario, "adaptive-test");
+        info.n_theta = 3;
+        info.theta[..3].copy_from_slice(&[1.25, 2.5, -0.75]);
+        info.task_dim = 2;
+        info.rate_hz = 1000.0;
+        info.planned_cycles = 4000;
+        m.on_info(&info);
+        let mut s = StateMsg::zeroed();
+        s.run_id = 1;
+        s.seq = 1000;
+        s.t_sim = 1.0;
+        s.prev_round_trip_ns = 42_000;
+        m.on_state(&s, now - 3_000_000);
+        let mut t = TelemetryMsg::zeroed();
+        t.seq = 1000;
+        t.t_sim = 1.0;
+        t.n_theta = 3;
+        t.task_dim = 2;
+        t.theta_hat[..3].copy_from_slice(&[1.125, 2.75, -0.5]);
+        m.on_telemetry(&t, 0);
+        m.last_tel_rx = 0; // the controller has not been heard from
+        m
+    }
+
+    #[test]
+    fn full_frame_shows_estimates_beside_truth_and_liveness() {
+        let now = 10_000_000_000;
+        let m = model(now);
+        let mut term = Terminal::new(TestBackend::new(80, 24)).unwrap();
+        term.draw(|f| render(f, &m, now)).unwrap();
+        let s = text(&term);
+        for want in [
+            "planar4",
+            "adaptive-test",
+            "θ1",
+            "θ3",
+            "1.1250",
+            "1.2500",
+            "2.7500",
+            "2.5000",
+            "-0.5000",
+            "-0.7500",
+            "-10.00%",
+            "+10.00%",
+            "plant: alive (3.00ms)",
+            "controller: not seen",
+            "round trip",
+            "42.02µs",
+            "tracking:",
+            "25%",
+        ] {
+            assert!(s.contains(want), "missing `{want}` in\n{s}");
+        }
+        assert!(!s.contains("compact view"), "{s}");
+        eprintln!("{s}");
+    }
+
+    #[test]
+    fn stale_plant_small_terminal_and_help() {
+        let now = 10_000_000_000;
+        let mut m = model(now);
+        m.last_state_rx = now - 2_000_000_000;
+        let mut term = Terminal::new(TestBackend::new(60, 16)).unwrap();
+        term.draw(|f| render(f, &m, now)).unwrap();
+        let s = text(&term);
+        assert!(s.contains("compact view"), "{s}");
+        assert!(s.contains("60x16"), "{s}");
+        m.help = true;
+        let mut term = Terminal::new(TestBackend::new(80, 24)).unwrap();
+        term.draw(|f| render(f, &m, now)).unwrap();
+        let s = text(&term);
+        assert!(s.contains("plant: STALE (2.00s ago)"), "{s}");
+        assert!(s.contains("pause / resume"), "{s}");
+    }
 }
