@@ -1,0 +1,390 @@
+//! `hilo test`: run every scenario under the given paths as a HIL-style test case —
+//! each in its own session, optionally in parallel — check its `[expect]` table,
+//! print a results table, write JUnit XML for CI, and exit non-zero on any failure.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use shared::args::WaitMode;
+use shared::expect::Outcome;
+use shared::report::RunSummary;
+use shared::scenario::Scenario;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct TestArgs {
+    /// Scenario files or folders (default: scenarios/).
+    #[arg(value_name = "PATHS")]
+    pub paths: Vec<PathBuf>,
+    /// Run every scenario in lockstep (deterministic; what CI should use).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Write JUnit XML here.
+    #[arg(long, value_name = "FILE.xml")]
+    pub junit: Option<PathBuf>,
+    /// Scenarios run at the same time (each run is three processes).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub jobs: usize,
+    /// How plant and controller wait for each other (event leaves cores free).
+    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    pub wait: WaitMode,
+}
+
+/// One scenario's result.
+#[derive(Clone, Debug)]
+pub struct CaseResult {
+    pub name: String,
+    pub file: PathBuf,
+    pub seconds: f64,
+    pub pass: bool,
+    /// Why it failed, in one line (run failure, load error, failed expectations).
+    pub reason: Option<String>,
+    pub expectations: Vec<Outcome>,
+    pub output: String,
+}
+
+/// All `*.toml` files under `paths` (folders searched recursively), sorted.
+pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    fn walk(p: &Path, out: &mut Vec<PathBuf>) -> Result<(), String> {
+        if p.is_dir() {
+            let rd = std::fs::read_dir(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            for e in rd.flatten() {
+                walk(&e.path(), out)?;
+            }
+        } else if p.extension().is_some_and(|x| x == "toml") {
+            out.push(p.to_path_buf());
+        } else if !p.exists() {
+            return Err(format!("{}: no such file or folder", p.display()));
+        }
+        Ok(())
+    }
+    let defaults = [PathBuf::from("scenarios")];
+    let roots = if paths.is_empty() {
+        &defaults[..]
+    } else {
+        paths
+    };
+    let mut out = Vec::new();
+    for r in roots {
+        walk(r, &mut out)?;
+    }
+    out.sort();
+    Ok(out)
+}
+
+fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) -> CaseResult {
+    let name = file
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("scenario")
+        .to_string();
+    let t = Instant::now();
+    // Load first: a bad scenario is a failed test case with the loader's one-line reason.
+    let sc = match Scenario::load(Some(file)) {
+        Ok(s) => s,
+        Err(e) => {
+            return CaseResult {
+                name,
+                file: file.into(),
+                seconds: 0.0,
+                pass: false,
+                reason: Some(e.to_string()),
+                expectations: vec![],
+                output: String::new(),
+            }
+        }
+    };
+    let session = format!("hilotest-{}-{idx}", std::process::id());
+    let summary_path = dir.join(format!("{idx}-{name}.json"));
+    let mut cmd = Command::new(exe);
+    cmd.arg("run")
+        .arg(file)
+        .arg("--headless")
+        .arg(format!("--session={session}"))
+        .arg(format!("--summary={}", summary_path.display()))
+        .arg(format!("--wait={}", args.wait.as_str()))
+        .stdin(Stdio::null());
+    if args.lockstep {
+        cmd.arg("--lockstep");
+    }
+    let out = cmd.output();
+    let seconds = t.elapsed().as_secs_f64();
+    let (code, output) = match out {
+        Ok(o) => (
+            o.status.code(),
+            format!(
+                "{}{}",
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            ),
+        ),
+        Err(e) => (None, format!("cannot start hilo run: {e}")),
+    };
+    let summary: Option<RunSummary> = std::fs::read_to_string(&summary_path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let _ = std::fs::remove_file(&summary_path);
+    let expectations = summary
+        .as_ref()
+        .map(|s| s.expectations.clone())
+        .unwrap_or_default();
+    let failed: Vec<String> = expectations
+        .iter()
+        .filter(|o| !o.pass)
+        .map(|o| match o.measured {
+            Some(m) => format!("{} (measured {m:.4e})", o.expectation),
+            None => format!(
+                "{} ({})",
+                o.expectation,
+                o.error.as_deref().unwrap_or("no value")
+            ),
+        })
+        .collect();
+    let reason = match (code, summary.as_ref().and_then(|s| s.failure.clone())) {
+        (Some(0), _) => None,
+        (_, Some(f)) => Some(format!("run failed: {f}")),
+        (Some(3), _) if !failed.is_empty() => {
+            Some(format!("expectation failed: {}", failed.join("; ")))
+        }
+        (Some(c), _) => Some(format!(
+            "hilo run exited with code {c}: {}",
+            last_line(&output)
+        )),
+        (None, _) => Some("hilo run was killed".to_string()),
+    };
+    CaseResult {
+        name: sc.name,
+        file: file.into(),
+        seconds,
+        pass: reason.is_none(),
+        reason,
+        expectations,
+        output,
+    }
+}
+
+fn last_line(s: &str) -> &str {
+    s.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("")
+}
+
+pub fn run(args: &TestArgs) -> i32 {
+    let files = match collect(&args.paths) {
+        Ok(f) if f.is_empty() => {
+            eprintln!("hilo test: error: no scenario files (*.toml) found");
+            return 2;
+        }
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("hilo test: error: {e}");
+            return 2;
+        }
+    };
+    if args.jobs == 0 {
+        eprintln!("hilo test: error: --jobs 0: need at least 1");
+        return 2;
+    }
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("hilo test: error: cannot find own executable: {e}");
+            return 1;
+        }
+    };
+    let dir = std::env::temp_dir().join(format!("hilo-test-{}", std::process::id()));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("hilo test: error: {}: {e}", dir.display());
+        return 1;
+    }
+    let n = files.len();
+    eprintln!(
+        "hilo test: {n} scenario(s), {} at a time{}",
+        args.jobs,
+        if args.lockstep { ", lockstep" } else { "" }
+    );
+    let t0 = Instant::now();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(vec![None; n]);
+    std::thread::scope(|scope| {
+        for _ in 0..args.jobs.min(n) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                if i >= n {
+                    break;
+                }
+                let r = run_case(&exe, &files[i], i, args, &dir);
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                eprintln!(
+                    "[{k}/{n}] {:<28} {} ({:.1} s){}",
+                    r.name,
+                    if r.pass { "PASS" } else { "FAIL" },
+                    r.seconds,
+                    r.reason
+                        .as_deref()
+                        .map(|x| format!(": {x}"))
+                        .unwrap_or_default()
+                );
+                results.lock().expect("results lock")[i] = Some(r);
+            });
+        }
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    let results: Vec<CaseResult> = results
+        .into_inner()
+        .expect("results lock")
+        .into_iter()
+        .flatten()
+        .collect();
+    print_table(&results);
+    let failures = results.iter().filter(|r| !r.pass).count();
+    println!(
+        "{} passed, {} failed ({:.1} s)",
+        results.len() - failures,
+        failures,
+        t0.elapsed().as_secs_f64()
+    );
+    if let Some(p) = &args.junit {
+        if let Err(e) = std::fs::write(p, junit_xml(&results, t0.elapsed().as_secs_f64())) {
+            eprintln!(
+                "hilo test: error: {}: cannot write JUnit XML: {e}",
+                p.display()
+            );
+            return 1;
+        }
+    }
+    if failures > 0 {
+        1
+    } else {
+        0
+    }
+}
+
+fn print_table(results: &[CaseResult]) {
+    println!(
+        "{:<28} {:>8}  {:<6} expectations",
+        "scenario", "time", "result"
+    );
+    for r in results {
+        println!(
+            "{:<28} {:>7.1}s  {:<6} {}",
+            r.name,
+            r.seconds,
+            if r.pass { "PASS" } else { "FAIL" },
+            r.reason.as_deref().unwrap_or("")
+        );
+        for o in &r.expectations {
+            let m = o
+                .measured
+                .map(|m| format!("{m:.4e}"))
+                .unwrap_or_else(|| "n/a".into());
+            println!(
+                "{:<28} {:>8}  {:<6}   {}  = {m}",
+                "",
+                "",
+                if o.pass { "ok" } else { "FAIL" },
+                o.expectation
+            );
+        }
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            // XML 1.0 forbids most control characters (e.g. terminal escapes).
+            c if (c as u32) < 0x20 && !matches!(c, '\n' | '\r' | '\t') => {}
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+/// JUnit XML: one `<testcase>` per scenario; expectations in `<system-out>`.
+pub fn junit_xml(results: &[CaseResult], total_s: f64) -> String {
+    let failures = results.iter().filter(|r| !r.pass).count();
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x.push_str(&format!(
+        "<testsuites name=\"hilo\" tests=\"{}\" failures=\"{failures}\" time=\"{total_s:.3}\">\n",
+        results.len()
+    ));
+    x.push_str(&format!(
+        "  <testsuite name=\"hilo.scenarios\" tests=\"{}\" failures=\"{failures}\" errors=\"0\" time=\"{total_s:.3}\">\n",
+        results.len()
+    ));
+    for r in results {
+        x.push_str(&format!(
+            "    <testcase name=\"{}\" classname=\"hilo.scenarios\" file=\"{}\" time=\"{:.3}\">\n",
+            xml_escape(&r.name),
+            xml_escape(&r.file.display().to_string()),
+            r.seconds
+        ));
+        if let Some(reason) = &r.reason {
+            x.push_str(&format!(
+                "      <failure message=\"{}\">{}</failure>\n",
+                xml_escape(reason),
+                xml_escape(&r.output)
+            ));
+        }
+        let mut out = String::new();
+        for o in &r.expectations {
+            out.push_str(&format!(
+                "{} {} measured {}\n",
+                if o.pass { "PASS" } else { "FAIL" },
+                o.expectation,
+                o.measured
+                    .map(|m| format!("{m:e}"))
+                    .unwrap_or_else(|| "n/a".into())
+            ));
+        }
+        if !out.is_empty() {
+            x.push_str(&format!(
+                "      <system-out>{}</system-out>\n",
+                xml_escape(&out)
+            ));
+        }
+        x.push_str("    </testcase>\n");
+    }
+    x.push_str("  </testsuite>\n</testsuites>\n");
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn junit_escapes_and_counts() {
+        let r = vec![
+            CaseResult {
+                name: "a<b".into(),
+                file: "s/a.toml".into(),
+                seconds: 1.5,
+                pass: true,
+                reason: None,
+                expectations: vec![],
+                output: String::new(),
+            },
+            CaseResult {
+                name: "c".into(),
+                file: "s/c.toml".into(),
+                seconds: 0.5,
+                pass: false,
+                reason: Some("x > 1 & \"y\"".into()),
+                expectations: vec![],
+                output: "\u{1b}[1mbold".into(),
+            },
+        ];
+        let x = junit_xml(&r, 2.0);
+        assert!(x.contains("tests=\"2\" failures=\"1\""));
+        assert!(x.contains("name=\"a&lt;b\""));
+        assert!(x.contains("message=\"x &gt; 1 &amp; &quot;y&quot;\""));
+        assert!(!x.contains('\u{1b}'));
+        assert_eq!(x.matches("<testcase ").count(), 2);
+    }
+}
