@@ -1,0 +1,257 @@
+//! `hilo soak --duration SECONDS`: a long lockstep run that checks the loop loses or
+//! duplicates nothing and that no process grows (RSS sampled from /proc). Not part of
+//! the default test run; the figures go to docs/reliability.md.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use shared::args::WaitMode;
+use shared::report::{write_json, RunSummary};
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct SoakArgs {
+    /// Wall-clock length of the soak, s.
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
+    pub duration: f64,
+    /// Scenario (default: the built-in fl-pd).
+    #[arg(value_name = "SCENARIO.toml")]
+    pub scenario: Option<PathBuf>,
+    /// How plant and controller wait for each other.
+    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    pub wait: WaitMode,
+    /// Write the soak report (JSON) here.
+    #[arg(long, value_name = "PATH")]
+    pub report: Option<PathBuf>,
+}
+
+#[derive(Debug, Default, Serialize, Clone)]
+pub struct RoleRss {
+    pub role: String,
+    pub pid: u32,
+    /// RSS after the warm-up, KiB.
+    pub rss_start_kib: u64,
+    /// Last RSS seen before the end, KiB.
+    pub rss_end_kib: u64,
+    pub growth_kib: i64,
+}
+
+#[derive(Debug, Default, Serialize)]
+pub struct SoakReport {
+    pub wall_s: f64,
+    pub cycles: u64,
+    pub cycles_per_s: f64,
+    pub answered_cycles: u64,
+    pub lost_samples: u64,
+    pub duplicate_torques: u64,
+    pub stale_torques: u64,
+    pub deadline_misses: u64,
+    pub stalls: u64,
+    pub steal_ns: u64,
+    pub round_trip_p50_ns: u64,
+    pub round_trip_p99_ns: u64,
+    pub round_trip_max_ns: u64,
+    pub rss: Vec<RoleRss>,
+    pub pass: bool,
+    pub problems: Vec<String>,
+}
+
+/// Largest RSS growth a role may show over a soak.
+const MAX_GROWTH_KIB: i64 = 1024;
+
+fn rss_kib(pid: u32) -> Option<u64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// (pid, role) of the direct children of `parent`.
+fn roles_of(parent: u32) -> Vec<(u32, String)> {
+    let mut out = Vec::new();
+    let Ok(rd) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in rd.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        let Some(close) = stat.rfind(')') else {
+            continue;
+        };
+        let ppid = stat[close + 2..]
+            .split_whitespace()
+            .nth(1)
+            .and_then(|p| p.parse::<u32>().ok());
+        if ppid == Some(parent) {
+            let cmd = std::fs::read_to_string(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            out.push((pid, cmd.split('\0').nth(1).unwrap_or("?").to_string()));
+        }
+    }
+    out
+}
+
+pub fn run(args: &SoakArgs) -> i32 {
+    if !(args.duration.is_finite() && args.duration > 0.0) {
+        eprintln!(
+            "hilo soak: error: --duration {}: must be a number of seconds > 0",
+            args.duration
+        );
+        return 2;
+    }
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("hilo soak: error: {e}");
+            return 1;
+        }
+    };
+    let session = format!("soak-{}", std::process::id());
+    let summary_path = std::env::temp_dir().join(format!("hilo-soak-{}.json", std::process::id()));
+    let mut cmd = Command::new(&exe);
+    cmd.arg("run");
+    if let Some(s) = &args.scenario {
+        cmd.arg(s);
+    }
+    // Lockstep runs far faster than real time: give it more simulated time than it can
+    // use, and stop it by signal when the wall-clock duration is over.
+    cmd.args(["--lockstep", "--headless", "--duration=1e7"])
+        .arg(format!("--wait={}", args.wait.as_str()))
+        .arg(format!("--session={session}"))
+        .arg(format!("--summary={}", summary_path.display()))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null());
+    let mut child = match cmd.spawn() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("hilo soak: error: cannot start hilo run: {e}");
+            return 1;
+        }
+    };
+    let t0 = Instant::now();
+    let warmup = Duration::from_secs_f64((args.duration * 0.05).clamp(1.0, 10.0));
+    let mut rss: Vec<RoleRss> = Vec::new();
+    let mut last_print = Instant::now();
+    eprintln!(
+        "hilo soak: {} s of lockstep ({}), session `{session}`",
+        args.duration,
+        args.wait.as_str()
+    );
+    while t0.elapsed().as_secs_f64() < args.duration {
+        std::thread::sleep(Duration::from_millis(200));
+        if let Ok(Some(s)) = child.try_wait() {
+            eprintln!("hilo soak: error: the run ended early ({s})");
+            return 1;
+        }
+        if rss.is_empty() && t0.elapsed() >= warmup {
+            rss = roles_of(child.id())
+                .into_iter()
+                .map(|(pid, role)| {
+                    let k = rss_kib(pid).unwrap_or(0);
+                    RoleRss {
+                        role,
+                        pid,
+                        rss_start_kib: k,
+                        rss_end_kib: k,
+                        growth_kib: 0,
+                    }
+                })
+                .collect();
+        }
+        for r in rss.iter_mut() {
+            if let Some(k) = rss_kib(r.pid) {
+                r.rss_end_kib = k;
+                r.growth_kib = k as i64 - r.rss_start_kib as i64;
+            }
+        }
+        if last_print.elapsed() > Duration::from_secs(30) {
+            last_print = Instant::now();
+            let growth: Vec<String> = rss
+                .iter()
+                .map(|r| format!("{} {:+} KiB", r.role, r.growth_kib))
+                .collect();
+            eprintln!(
+                "hilo soak: {:.0} s, RSS growth: {}",
+                t0.elapsed().as_secs_f64(),
+                growth.join(", ")
+            );
+        }
+    }
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let _ = child.wait();
+    let wall_s = t0.elapsed().as_secs_f64();
+    let summary: RunSummary = match std::fs::read_to_string(&summary_path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+    {
+        Some(s) => s,
+        None => {
+            eprintln!("hilo soak: error: the run wrote no summary");
+            return 1;
+        }
+    };
+    let _ = std::fs::remove_file(&summary_path);
+    let mut problems = Vec::new();
+    if summary.lost_samples > 0 {
+        problems.push(format!("{} samples lost", summary.lost_samples));
+    }
+    if summary.duplicate_torques > 0 {
+        problems.push(format!("{} duplicated torques", summary.duplicate_torques));
+    }
+    if summary.stale_torques > 0 {
+        problems.push(format!("{} stale torques", summary.stale_torques));
+    }
+    if summary.answered_cycles != summary.cycles {
+        problems.push(format!(
+            "{} of {} cycles answered",
+            summary.answered_cycles, summary.cycles
+        ));
+    }
+    if rss.len() < 3 {
+        problems.push(format!("sampled RSS of {} roles, expected 3", rss.len()));
+    }
+    for r in &rss {
+        if r.growth_kib > MAX_GROWTH_KIB {
+            problems.push(format!("{} grew by {} KiB", r.role, r.growth_kib));
+        }
+    }
+    let report = SoakReport {
+        wall_s,
+        cycles: summary.cycles,
+        cycles_per_s: summary.cycles as f64 / wall_s,
+        answered_cycles: summary.answered_cycles,
+        lost_samples: summary.lost_samples,
+        duplicate_torques: summary.duplicate_torques,
+        stale_torques: summary.stale_torques,
+        deadline_misses: summary.deadline_misses,
+        stalls: summary.stalls,
+        steal_ns: summary.steal_ns,
+        round_trip_p50_ns: summary.round_trip_ns.p50,
+        round_trip_p99_ns: summary.round_trip_ns.p99,
+        round_trip_max_ns: summary.round_trip_ns.max,
+        rss,
+        pass: problems.is_empty(),
+        problems,
+    };
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&report).unwrap_or_default()
+    );
+    if let Some(p) = &args.report {
+        if let Err(e) = write_json(p, &report) {
+            eprintln!("hilo soak: error: {}: {e}", p.display());
+            return 1;
+        }
+    }
+    if report.pass {
+        eprintln!("hilo soak: PASS");
+        0
+    } else {
+        eprintln!("hilo soak: FAIL: {}", report.problems.join("; "));
+        1
+    }
+}
