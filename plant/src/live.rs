@@ -22,6 +22,8 @@ use crate::integrator::rk4_substeps;
 
 /// A wake-up this late is a stall of the machine, not scheduling noise.
 const STALL_NS: u64 = 10_000_000;
+/// No torque for this long (paced mode) means the controller is gone.
+const SILENT_NS: u64 = 1_000_000_000;
 /// While waiting for a first (or a restarted) controller, re-send the state this often.
 const RESEND_NS: u64 = 20_000_000;
 
@@ -202,6 +204,8 @@ where
     state.run_id = run_id;
     let mut seq: u64 = 0;
     let mut waiting_logged = false;
+    let mut controller_silent = false;
+    let mut last_answer_ns = now_ns();
     let mut in_fallback_logged = false;
     let mut t0: u64 = 0;
     let mut w_prev: u64 = 0;
@@ -332,10 +336,23 @@ where
                 if v.is_ok() {
                     c.answered += 1;
                 }
+                if controller_silent {
+                    eprintln!("plant: a controller answers again (cycle {seq})");
+                    controller_silent = false;
+                }
+                last_answer_ns = now_ns();
                 v
             }
             None => {
                 c.misses += 1;
+                // Peer death: iceoryx2 does not tell us, silence does. Say it once.
+                if !controller_silent && now_ns().saturating_sub(last_answer_ns) > SILENT_NS {
+                    eprintln!(
+                        "plant: no torque for {:.1} s: the controller is gone or stuck; fallback keeps the robot safe, a new controller may attach",
+                        SILENT_NS as f64 * 1e-9
+                    );
+                    controller_silent = true;
+                }
                 Err(Fault::Missing)
             }
         };
