@@ -6,7 +6,7 @@
 
 use shared::model::{RobotModel, Vec4};
 
-use crate::law::{ControlLaw, LawInput};
+use crate::law::{finite, ControlError, ControlLaw, LawInput};
 use crate::trajectory::JointTrajectory;
 
 #[derive(Clone, Debug)]
@@ -36,7 +36,8 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw for FlP
     }
 
     #[inline]
-    fn update(&mut self, x: &LawInput) -> Vec4 {
+    fn update(&mut self, x: &LawInput) -> Result<Vec4, ControlError> {
+        x.check()?;
         let d = self.trajectory.at(x.t);
         let e = d.q - x.q;
         let ed = d.qd - x.qd;
@@ -44,7 +45,7 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw for FlP
         // Outer loop: the desired acceleration of the linearised double integrator.
         let v = d.qdd + self.kp.component_mul(&e) + self.kd.component_mul(&ed);
         // Inner loop: M v + C q̇ + G cancels the nonlinear dynamics.
-        self.model.inverse_dynamics(&x.q, &x.qd, &v)
+        finite(self.model.inverse_dynamics(&x.q, &x.qd, &v))
     }
 
     fn q_des(&self) -> Vec4 {

@@ -11,17 +11,15 @@ use shared::histogram::LatencyHistogram;
 use shared::messages::{
     flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, MAX_PARAMS,
 };
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
-use shared::params::RobotParams;
+use shared::model::{RobotModel, Vec4};
 use shared::report::{write_json, ControllerReport, Estimates};
-use shared::scenario::{ControllerKind, Scenario};
+use shared::scenario::Scenario;
 use shared::session::{self, Listen, Notif, Pub, Session, Sub};
 use shared::signals;
 
-use crate::fl_pd::FlPd;
+use crate::build::{with_law, BuildOptions, LawVisitor};
 use crate::law::{ControlLaw, LawInput};
-use crate::tracking::TrackingWindow;
-use crate::trajectory::JointTrajectory;
+use crate::tracking::{RunMeans, TrackingWindow};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -30,26 +28,35 @@ pub struct LiveArgs {
     /// Keep running after the plant's final state (wait for the next plant run).
     #[arg(long)]
     pub stay: bool,
+    /// Run the task-space law with its sub-task switched off (Ψ = 0): the comparison
+    /// run of the manipulability experiment.
+    #[arg(long)]
+    pub no_subtask: bool,
 }
 
 pub fn run(args: &LiveArgs) -> Result<()> {
     let sc = args.common.load_scenario()?;
     signals::install();
-    let traj = JointTrajectory::from_config(&sc.trajectory, sc.q0);
-    let c = &sc.controller;
-    match (sc.robot.clone(), c.kind) {
-        (RobotParams::Planar4(p), ControllerKind::FlPd) => {
-            let m = Planar4::new(p);
-            run_with(m.clone(), FlPd::new(m, c.kp, c.kd, traj), &sc, args)
-        }
-        (RobotParams::Quanser4(p), ControllerKind::FlPd) => {
-            let m = Quanser4::new(p);
-            run_with(m.clone(), FlPd::new(m, c.kp, c.kd, traj), &sc, args)
-        }
-        (_, kind) => Err(HiloError::Usage(format!(
-            "controller `{}` is not available in this build yet",
-            kind.as_str()
-        ))),
+    let opts = BuildOptions {
+        subtask: !args.no_subtask,
+    };
+    with_law(&sc, opts, Live { sc: &sc, args })?
+}
+
+/// Runs the loop with whichever (model, law) the scenario configures.
+struct Live<'a> {
+    sc: &'a Scenario,
+    args: &'a LiveArgs,
+}
+
+impl LawVisitor for Live<'_> {
+    type Out = Result<()>;
+    fn visit<R, L, const TD: usize, const NP: usize>(self, model: R, law: L) -> Result<()>
+    where
+        R: RobotModel<TD, NP> + Clone,
+        L: ControlLaw,
+    {
+        run_with(model, law, self.sc, self.args)
     }
 }
 
@@ -118,7 +125,7 @@ fn next_state(ports: &Ports) -> Result<Option<StateMsg>> {
                 std::hint::spin_loop();
                 spins = spins.wrapping_add(1);
                 // Check the stop flag now and then (an atomic load: cheap, no syscall).
-                if spins % 1024 == 0 && signals::stop_requested() {
+                if spins.is_multiple_of(1024) && signals::stop_requested() {
                     return Ok(None);
                 }
             }
@@ -150,7 +157,8 @@ where
 
     // Everything the loop touches is allocated here.
     let mut compute = LatencyHistogram::new();
-    let window_s = 2.0f64.min(sc.run.duration_s / 2.0).max(2.0);
+    // The last 2 s (TrackingWindow falls back to the last half of a shorter run).
+    let window_s = 2.0;
     let mut tracking = TrackingWindow::new(sc.run.rate_hz, window_s);
     let mut tel = TelemetryMsg::zeroed();
     tel.task_dim = TD as u32;
@@ -160,6 +168,8 @@ where
     let mut resent: u64 = 0;
     let mut last_stats = now_ns();
     let mut run_id: u64 = 0;
+    let mut update_errors: u64 = 0;
+    let mut means = RunMeans::new(sc.run.rate_hz);
 
     while let Some(s) = next_state(&ports)? {
         let t_recv = now_ns();
@@ -197,8 +207,24 @@ where
 
         // The performance-critical part, and the only part the compute time covers.
         let c0 = now_ns();
-        let tau = law.update(&input);
+        let result = law.update(&input);
         let c1 = now_ns();
+        let (tau, failed) = match result {
+            Ok(tau) => (tau, false),
+            Err(e) => {
+                // No torque for this state. Say so explicitly with a NaN torque, which
+                // the plant rejects and covers with its fallback (silence would stall
+                // a lockstep plant, which waits for every answer).
+                if update_errors == 0 {
+                    eprintln!(
+                        "controller: no torque for state {} (t = {:.3} s): {e}; the plant's fallback takes over",
+                        s.seq, s.t_sim
+                    );
+                }
+                update_errors += 1;
+                (Vec4::repeat(f64::NAN), true)
+            }
+        };
 
         let msg = TorqueMsg {
             seq: s.seq,
@@ -215,11 +241,20 @@ where
         last = Some(msg);
         cycles += 1;
         compute.record(c1 - c0);
+        if failed {
+            continue;
+        }
 
         // Telemetry (after the torque is out: never delays the plant).
         fill_telemetry(&mut tel, &model, &law, &input, s.seq, c1 - c0);
         let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
         tracking.push(&tel.joint_err, task_err);
+        means.push(
+            input.t,
+            tel.theta_hat_dot_norm,
+            tel.manipulability,
+            law.theta_hat(),
+        );
         let _ = session::send(&ports.telemetry, tel);
 
         if c1 - last_stats >= 1_000_000_000 {
@@ -255,7 +290,12 @@ where
             theta_true,
             theta_hat_final: theta_hat,
             rel_err_final,
+            theta_hat_dot_norm_first_s: means.rate_first_s(),
+            theta_hat_dot_norm_last_s: means.rate_last_s(),
+            theta_hat_norm_max: means.theta_hat_norm_max(),
         },
+        manipulability_mean: means.manipulability_mean(),
+        update_errors,
     };
     eprintln!(
         "controller: done: {} cycles, compute p50 {} p99 {}, joint RMS error {:.3e} rad over the last {:.1} s",
@@ -291,7 +331,11 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel.q_des = qd.into();
     tel.joint_err = e.into();
     let xe = model.forward_kinematics(&x.q);
-    let xd = model.forward_kinematics(&qd);
+    // Task-space laws say what they aim at; for joint-space laws it is h(q_d).
+    let xd = law.x_des().unwrap_or_else(|| {
+        let h = model.forward_kinematics(&qd);
+        std::array::from_fn(|i| if i < TD { h[i] } else { 0.0 })
+    });
     for i in 0..TD.min(3) {
         tel.x[i] = xe[i];
         tel.x_des[i] = xd[i];

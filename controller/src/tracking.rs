@@ -76,6 +76,66 @@ impl TrackingWindow {
     }
 }
 
+/// Run-long figures of the estimate and the arm: mean ‖Θ̂̇‖ over the first and over
+/// the last second, mean manipulability, the largest ‖Θ̂‖. Fixed memory (a one-second
+/// ring buffer sized at configure time).
+pub struct RunMeans {
+    t_first: Option<f64>,
+    first_sum: f64,
+    first_n: u64,
+    last: Vec<f64>,
+    head: usize,
+    len: usize,
+    w_sum: f64,
+    w_n: u64,
+    theta_norm_max: f64,
+}
+
+impl RunMeans {
+    pub fn new(rate_hz: f64) -> Self {
+        RunMeans {
+            t_first: None,
+            first_sum: 0.0,
+            first_n: 0,
+            last: vec![0.0; (rate_hz.ceil() as usize).max(1)],
+            head: 0,
+            len: 0,
+            w_sum: 0.0,
+            w_n: 0,
+            theta_norm_max: 0.0,
+        }
+    }
+
+    #[inline]
+    pub fn push(&mut self, t: f64, rate_norm: f64, manipulability: f64, theta_hat: &[f64]) {
+        let t0 = *self.t_first.get_or_insert(t);
+        if t - t0 < 1.0 {
+            self.first_sum += rate_norm;
+            self.first_n += 1;
+        }
+        self.last[self.head] = rate_norm;
+        self.head = (self.head + 1) % self.last.len();
+        self.len = (self.len + 1).min(self.last.len());
+        self.w_sum += manipulability;
+        self.w_n += 1;
+        let n = theta_hat.iter().map(|v| v * v).sum::<f64>().sqrt();
+        self.theta_norm_max = self.theta_norm_max.max(n);
+    }
+
+    pub fn rate_first_s(&self) -> f64 {
+        self.first_sum / self.first_n.max(1) as f64
+    }
+    pub fn rate_last_s(&self) -> f64 {
+        self.last[..self.len].iter().sum::<f64>() / self.len.max(1) as f64
+    }
+    pub fn manipulability_mean(&self) -> f64 {
+        self.w_sum / self.w_n.max(1) as f64
+    }
+    pub fn theta_hat_norm_max(&self) -> f64 {
+        self.theta_norm_max
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,6 +152,27 @@ mod tests {
         assert!((s.rms_joint_rad - 1e-3).abs() < 1e-12, "{s:?}");
         assert!((s.rms_task_m - 2e-3).abs() < 1e-12);
         assert!((s.window_s - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn run_means_cover_the_first_and_last_second() {
+        let mut m = RunMeans::new(100.0);
+        // 5 s at 100 Hz: rate 10 in the first second, 1 in the last, 5 between.
+        for k in 0..500 {
+            let t = k as f64 / 100.0;
+            let r = if t < 1.0 {
+                10.0
+            } else if t >= 4.0 {
+                1.0
+            } else {
+                5.0
+            };
+            m.push(t, r, 0.5, &[3.0, 4.0]);
+        }
+        assert!((m.rate_first_s() - 10.0).abs() < 1e-12);
+        assert!((m.rate_last_s() - 1.0).abs() < 1e-12);
+        assert!((m.manipulability_mean() - 0.5).abs() < 1e-12);
+        assert!((m.theta_hat_norm_max() - 5.0).abs() < 1e-12);
     }
 
     #[test]

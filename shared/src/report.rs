@@ -63,6 +63,25 @@ pub struct Estimates {
     pub theta_hat_final: Vec<f64>,
     /// ‖Θ̂ − Θ‖ / ‖Θ‖ at the end.
     pub rel_err_final: f64,
+    /// Mean ‖dΘ̂/dt‖ over the first second of the run.
+    #[serde(default)]
+    pub theta_hat_dot_norm_first_s: f64,
+    /// Mean ‖dΘ̂/dt‖ over the last second of the run.
+    #[serde(default)]
+    pub theta_hat_dot_norm_last_s: f64,
+    /// Largest ‖Θ̂‖ seen during the run (boundedness of the estimate).
+    #[serde(default)]
+    pub theta_hat_norm_max: f64,
+}
+
+/// Manipulability `w = √det(J Jᵀ)` over a run (seed 001 eq. 5).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Manipulability {
+    /// Mean w over this run's cycles.
+    pub mean: f64,
+    /// Manipulability experiment only: mean w with the sub-task Ψ, and with Ψ = 0.
+    pub mean_with_subtask: Option<f64>,
+    pub mean_without_subtask: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -75,6 +94,13 @@ pub struct ControllerReport {
     pub compute_ns: Summary,
     pub tracking: Tracking,
     pub estimates: Estimates,
+    /// Mean manipulability over the run.
+    #[serde(default)]
+    pub manipulability_mean: f64,
+    /// Cycles the law returned an error (non-finite input, singular J): no torque
+    /// was sent and the plant's fallback covered them.
+    #[serde(default)]
+    pub update_errors: u64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -116,10 +142,18 @@ pub struct RunSummary {
     pub period_jitter_ns: Summary,
     pub tracking: Tracking,
     pub estimates: Estimates,
+    #[serde(default)]
+    pub manipulability: Manipulability,
+    /// Cycles the controller's law refused (see `ControllerReport::update_errors`).
+    #[serde(default)]
+    pub update_errors: u64,
     pub final_q: [f64; 4],
     pub interrupted: bool,
     /// Set when a role failed; names it and says why.
     pub failure: Option<String>,
+    /// The scenario's `[expect]` checks, evaluated on this summary.
+    #[serde(default)]
+    pub expectations: Vec<crate::expect::Outcome>,
 }
 
 /// Write any report as pretty JSON (atomically: temp file then rename).

@@ -180,6 +180,9 @@ pub enum TrajectoryConfig {
         amplitude: [f64; 2],
         omega: [f64; 2],
         phase: [f64; 2],
+        /// Blend from the initial end-effector position onto the curve over this
+        /// long (quintic, s; 0 = start on the curve's error directly).
+        approach_s: f64,
     },
     /// Task space: a constant point (impedance regulation: X_eq).
     Point { x: [f64; 2] },
@@ -201,6 +204,7 @@ impl TrajectoryConfig {
             amplitude: [0.3, 0.3],
             omega: [PI, PI],
             phase: [0.0, -FRAC_PI_2],
+            approach_s: 0.0,
         }
     }
 
@@ -212,6 +216,7 @@ impl TrajectoryConfig {
             amplitude: [1.0, 0.2],
             omega: [0.2 * PI, PI],
             phase: [0.0, -FRAC_PI_2],
+            approach_s: 0.0,
         }
     }
 }
@@ -238,6 +243,8 @@ pub struct FallbackConfig {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
     pub name: String,
+    /// `[expect]`: checked by `hilo run` at the end of the run (see `expect.rs`).
+    pub expect: Vec<crate::expect::Expectation>,
     /// Where it came from (a path, or `<built-in fl-pd>`).
     pub file: String,
     pub description: String,
@@ -392,21 +399,27 @@ impl Scenario {
                 }
             }
             "hold" => TrajectoryConfig::Hold,
-            "task-type1" => TrajectoryConfig::task_type1(),
-            "task-type2" => TrajectoryConfig::task_type2(),
-            "task-cosine" => {
-                let offset = tr_f
-                    .arr_opt::<2>("offset")?
-                    .ok_or_else(|| tr_f.err("offset", "missing"))?;
-                let amplitude = tr_f.arr_or::<2>("amplitude", [0.0; 2])?;
-                let omega = tr_f.arr_or::<2>("omega", [0.0; 2])?;
-                let phase = tr_f.arr_or::<2>("phase", [0.0; 2])?;
-                TrajectoryConfig::TaskCosine {
-                    offset,
-                    amplitude,
-                    omega,
-                    phase,
+            kind @ ("task-type1" | "task-type2" | "task-cosine") => {
+                let mut t = match kind {
+                    "task-type1" => TrajectoryConfig::task_type1(),
+                    "task-type2" => TrajectoryConfig::task_type2(),
+                    _ => TrajectoryConfig::TaskCosine {
+                        offset: tr_f
+                            .arr_opt::<2>("offset")?
+                            .ok_or_else(|| tr_f.err("offset", "missing"))?,
+                        amplitude: tr_f.arr_or::<2>("amplitude", [0.0; 2])?,
+                        omega: tr_f.arr_or::<2>("omega", [0.0; 2])?,
+                        phase: tr_f.arr_or::<2>("phase", [0.0; 2])?,
+                        approach_s: 0.0,
+                    },
+                };
+                if let TrajectoryConfig::TaskCosine { approach_s, .. } = &mut t {
+                    *approach_s = tr_f.f64_or("approach_s", 0.0)?;
+                    if *approach_s < 0.0 {
+                        return Err(tr_f.err("approach_s", format!("must be ≥ 0, got {approach_s}")));
+                    }
                 }
+                t
             }
             "point" => TrajectoryConfig::Point {
                 x: tr_f
@@ -482,8 +495,15 @@ impl Scenario {
             torque_limit,
         };
 
+        // [expect]: what must hold at the end (paths checked now, not after the run).
+        let expect = match top.table_opt("expect")? {
+            Some(t) => crate::expect::parse_table(t, file)?,
+            None => Vec::new(),
+        };
+
         top.finish()?;
         Ok(Scenario {
+            expect,
             name,
             file: file.to_string(),
             description,
@@ -974,6 +994,10 @@ mod tests {
             (
                 "[controller]\nkind = \"adaptive-task\"\n[trajectory]\nkind = \"task-cosine\"\noffset = [1, 2, 3]",
                 "field `trajectory.offset`: expected 2 values",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\n[trajectory]\nkind = \"task-type2\"\napproach_s = -1",
+                "field `trajectory.approach_s`: must be ≥ 0",
             ),
             (
                 "[external_force]\nkind = \"wind\"",

@@ -1,0 +1,75 @@
+//! The parameter estimate Θ̂ and its update law `Θ̂̇ = ±Γ Yᵀ s` (seed 001 eqs. 3, 9),
+//! integrated by explicit Euler with the period measured from the states' `t_sim`
+//! (so a skipped state integrates over the real gap, not a nominal period).
+
+use nalgebra::SVector;
+use shared::model::{RobotModel, Vec4};
+use shared::scenario::{AdaptationConfig, ThetaHat0};
+
+use nalgebra::SMatrix;
+
+/// Longest step the estimate integrates over at once; a longer gap (a new plant run,
+/// a paused loop) restarts the integration instead of jumping.
+const MAX_STEP_S: f64 = 0.1;
+
+#[derive(Clone, Debug)]
+pub struct Estimate<const NP: usize> {
+    theta_hat: SVector<f64, NP>,
+    gamma: SVector<f64, NP>,
+    /// Θ̂̇ of the last committed update (integrated at the next one).
+    rate: SVector<f64, NP>,
+    t_prev: Option<f64>,
+}
+
+impl<const NP: usize> Estimate<NP> {
+    /// Θ̂(0) from the configuration (fraction of the true Θ, or explicit values).
+    pub fn new<R: RobotModel<TD, NP>, const TD: usize>(model: &R, cfg: &AdaptationConfig) -> Self {
+        let theta = model.theta();
+        let theta_hat = match &cfg.theta_hat0 {
+            ThetaHat0::Fraction(f) => theta * *f,
+            ThetaHat0::Values(v) => SVector::from_fn(|i, _| v.get(i).copied().unwrap_or(0.0)),
+        };
+        Estimate {
+            theta_hat,
+            gamma: SVector::from_fn(|i, _| cfg.gamma.get(i).copied().unwrap_or(1.0)),
+            rate: SVector::zeros(),
+            t_prev: None,
+        }
+    }
+
+    /// Θ̂ advanced to time `t` by one Euler step (not committed).
+    #[inline]
+    pub fn predict(&self, t: f64) -> SVector<f64, NP> {
+        match self.t_prev {
+            Some(tp) if t > tp && t - tp <= MAX_STEP_S => self.theta_hat + self.rate * (t - tp),
+            _ => self.theta_hat,
+        }
+    }
+
+    /// `sign · Γ Yᵀ s`.
+    #[inline]
+    pub fn rate_of(&self, y: &SMatrix<f64, 4, NP>, s: &Vec4, sign: f64) -> SVector<f64, NP> {
+        (y.transpose() * s).component_mul(&self.gamma) * sign
+    }
+
+    /// Accept this cycle's Θ̂ and Θ̂̇ (only once everything came out finite).
+    #[inline]
+    pub fn commit(&mut self, t: f64, theta_hat: SVector<f64, NP>, rate: SVector<f64, NP>) {
+        self.theta_hat = theta_hat;
+        self.rate = rate;
+        self.t_prev = Some(t);
+    }
+
+    pub fn theta_hat(&self) -> &SVector<f64, NP> {
+        &self.theta_hat
+    }
+    pub fn rate(&self) -> &SVector<f64, NP> {
+        &self.rate
+    }
+}
+
+/// True if every entry is finite.
+#[inline]
+pub fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}

@@ -1,0 +1,95 @@
+//! Adaptive joint-space tracking, Slotine–Li (seed 001 ch. 2, eqs. 8–9, in the form of
+//! DESIGN.md §6):
+//!
+//! `e = q_d − q`, `q̇_r = q̇_d + Λe`, `q̈_r = q̈_d + Λė`, `s = q̇_r − q̇ = ė + Λe`,
+//! `τ = Y(q, q̇, q̇_r, q̈_r) Θ̂ + K_D s`, `Θ̂̇ = Γ Yᵀ s`, with `Λ = K_D⁻¹ K_P` as in the
+//! seed (so `K_D s = K_P e + K_D ė`, the seed's PD term).
+//!
+//! Closed loop: `M ṡ + C s + K_D s = −Y Θ̃` (Θ̃ = Θ̂ − Θ); `V = ½ sᵀM s + ½ Θ̃ᵀΓ⁻¹Θ̃`
+//! gives `V̇ = −sᵀK_D s` (Ṁ − 2C skew), so s → 0 (Barbalat) and then e → 0.
+
+use nalgebra::SVector;
+use shared::model::{RobotModel, Vec4};
+use shared::scenario::AdaptationConfig;
+
+use crate::adaptation::{all_finite, Estimate};
+use crate::law::{finite, ControlError, ControlLaw, LawInput};
+use crate::trajectory::JointTrajectory;
+
+#[derive(Clone, Debug)]
+pub struct AdaptiveJoint<R, const TD: usize, const NP: usize> {
+    model: R,
+    lambda: Vec4,
+    kd: Vec4,
+    trajectory: JointTrajectory,
+    estimate: Estimate<NP>,
+    q_des: Vec4,
+    rate_norm: f64,
+}
+
+impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> AdaptiveJoint<R, TD, NP> {
+    pub fn new(
+        model: R,
+        kp: [f64; 4],
+        kd: [f64; 4],
+        adaptation: &AdaptationConfig,
+        trajectory: JointTrajectory,
+    ) -> Self {
+        let kp = Vec4::from(kp);
+        let kd = Vec4::from(kd);
+        let estimate = Estimate::new(&model, adaptation);
+        AdaptiveJoint {
+            model,
+            lambda: kp.component_div(&kd),
+            kd,
+            trajectory,
+            estimate,
+            q_des: Vec4::zeros(),
+            rate_norm: 0.0,
+        }
+    }
+
+    pub fn estimate(&self) -> &SVector<f64, NP> {
+        self.estimate.theta_hat()
+    }
+}
+
+impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw
+    for AdaptiveJoint<R, TD, NP>
+{
+    fn name(&self) -> &'static str {
+        "adaptive-joint"
+    }
+
+    #[inline]
+    fn update(&mut self, x: &LawInput) -> Result<Vec4, ControlError> {
+        x.check()?;
+        let theta_hat = self.estimate.predict(x.t);
+        let d = self.trajectory.at(x.t);
+        let e = d.q - x.q;
+        let ed = d.qd - x.qd;
+        let qr_d = d.qd + self.lambda.component_mul(&e);
+        let qr_dd = d.qdd + self.lambda.component_mul(&ed);
+        let s = qr_d - x.qd;
+        let y = self.model.regressor(&x.q, &x.qd, &qr_d, &qr_dd);
+        let tau = finite(y * theta_hat + self.kd.component_mul(&s))?;
+        let rate = self.estimate.rate_of(&y, &s, 1.0);
+        if !all_finite(&rate) {
+            return Err(ControlError::NonFiniteOutput);
+        }
+        self.estimate.commit(x.t, theta_hat, rate);
+        self.rate_norm = rate.norm();
+        self.q_des = d.q;
+        Ok(tau)
+    }
+
+    fn q_des(&self) -> Vec4 {
+        self.q_des
+    }
+    fn theta_hat(&self) -> &[f64] {
+        self.estimate.theta_hat().as_slice()
+    }
+    fn theta_hat_dot_norm(&self) -> f64 {
+        self.rate_norm
+    }
+}

@@ -1,0 +1,209 @@
+//! Adaptive task-space tracking with redundancy resolution (seed 001 ch. 2,
+//! eqs. 2–6, in the standard form of DESIGN.md §6; the printed eq. 2 drops ẋ_d and
+//! writes J for J⁺, see docs/control.md):
+//!
+//! `e = x_d − x`, `u = ẋ_d + λe`, `q̇_r = J⁺u + NΨ`, `q̈_r = d/dt q̇_r` (analytic),
+//! `s = q̇ − q̇_r`, `τ = Y(q, q̇, q̇_r, q̈_r) Θ̂ − K s + k_x Jᵀe`, `Θ̂̇ = −Γ Yᵀ s`.
+//!
+//! Closed loop `M ṡ + C s + K s = Y Θ̃ + k_x Jᵀe` with `ė = −λe − J s`;
+//! `V = ½ sᵀM s + ½ Θ̃ᵀΓ⁻¹Θ̃ + ½ k_x eᵀe` gives `V̇ = −sᵀK s − λ k_x eᵀe ≤ 0` (the
+//! Jᵀe cross terms cancel), so s → 0, then `ė = −λe` in the limit: e → 0. The
+//! null-space motion follows Ψ only through q̇_r, so the task error is unaffected.
+
+use nalgebra::{SVector, Vector2};
+use shared::model::{RobotModel, Vec4};
+use shared::scenario::AdaptationConfig;
+
+use crate::adaptation::{all_finite, Estimate};
+use crate::law::{finite, ControlError, ControlLaw, LawInput};
+use crate::redundancy::{joint_reference, pseudo_inverse, SubTaskLaw};
+use crate::task_trajectory::TaskTrajectory;
+
+/// The pieces of one evaluation of the reference, exposed for tests.
+#[derive(Clone, Copy, Debug)]
+pub struct TaskReference {
+    pub e: Vector2<f64>,
+    pub qr_d: Vec4,
+    pub qr_dd: Vec4,
+    pub x_des: Vector2<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct AdaptiveTask<R, const NP: usize> {
+    model: R,
+    ks: Vec4,
+    lambda: f64,
+    kx: f64,
+    subtask: SubTaskLaw,
+    subtask_enabled: bool,
+    trajectory: TaskTrajectory,
+    estimate: Estimate<NP>,
+    q_last: Vec4,
+    x_des: Vector2<f64>,
+    rate_norm: f64,
+}
+
+impl<R: RobotModel<2, NP>, const NP: usize> AdaptiveTask<R, NP> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        model: R,
+        ks: [f64; 4],
+        lambda: f64,
+        kx: f64,
+        subtask: SubTaskLaw,
+        adaptation: &AdaptationConfig,
+        trajectory: TaskTrajectory,
+    ) -> Self {
+        let estimate = Estimate::new(&model, adaptation);
+        AdaptiveTask {
+            model,
+            ks: Vec4::from(ks),
+            lambda,
+            kx,
+            subtask,
+            subtask_enabled: true,
+            trajectory,
+            estimate,
+            q_last: Vec4::zeros(),
+            x_des: Vector2::zeros(),
+            rate_norm: 0.0,
+        }
+    }
+
+    /// Switch the sub-task off (Ψ = 0): the comparison run of the manipulability
+    /// experiment.
+    pub fn set_subtask_enabled(&mut self, on: bool) {
+        self.subtask_enabled = on;
+    }
+
+    pub fn estimate(&self) -> &SVector<f64, NP> {
+        self.estimate.theta_hat()
+    }
+
+    /// `q̇_r`, `q̈_r` and the task error at (t, q, q̇).
+    #[inline]
+    pub fn reference(&self, t: f64, q: &Vec4, qd: &Vec4) -> Result<TaskReference, ControlError> {
+        let x = self.model.forward_kinematics(q);
+        let j = self.model.jacobian(q);
+        let jd = self.model.jacobian_dot(q, qd);
+        let p = pseudo_inverse(&j, &jd).ok_or(ControlError::Singular)?;
+        let d = self.trajectory.at(t);
+        let e = d.x - x;
+        let e_dot = d.xd - j * qd;
+        let u = d.xd + e * self.lambda;
+        let u_dot = d.xdd + e_dot * self.lambda;
+        let (psi, psi_dot) = if self.subtask_enabled {
+            self.subtask.eval(q, qd, &j, &jd)
+        } else {
+            (Vec4::zeros(), Vec4::zeros())
+        };
+        let (qr_d, qr_dd) = joint_reference(&p, &u, &u_dot, &psi, &psi_dot);
+        Ok(TaskReference {
+            e,
+            qr_d,
+            qr_dd,
+            x_des: d.x,
+        })
+    }
+}
+
+impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for AdaptiveTask<R, NP> {
+    fn name(&self) -> &'static str {
+        "adaptive-task"
+    }
+
+    #[inline]
+    fn update(&mut self, x: &LawInput) -> Result<Vec4, ControlError> {
+        x.check()?;
+        let theta_hat = self.estimate.predict(x.t);
+        let r = self.reference(x.t, &x.q, &x.qd)?;
+        let s = x.qd - r.qr_d;
+        let y = self.model.regressor(&x.q, &x.qd, &r.qr_d, &r.qr_dd);
+        let mut tau = y * theta_hat - self.ks.component_mul(&s);
+        if self.kx > 0.0 {
+            tau += self.model.jacobian(&x.q).transpose() * (r.e * self.kx);
+        }
+        let tau = finite(tau)?;
+        let rate = self.estimate.rate_of(&y, &s, -1.0);
+        if !all_finite(&rate) {
+            return Err(ControlError::NonFiniteOutput);
+        }
+        self.estimate.commit(x.t, theta_hat, rate);
+        self.rate_norm = rate.norm();
+        self.q_last = x.q;
+        self.x_des = r.x_des;
+        Ok(tau)
+    }
+
+    fn q_des(&self) -> Vec4 {
+        self.q_last
+    }
+    fn x_des(&self) -> Option<[f64; 3]> {
+        Some([self.x_des[0], self.x_des[1], 0.0])
+    }
+    fn theta_hat(&self) -> &[f64] {
+        self.estimate.theta_hat().as_slice()
+    }
+    fn theta_hat_dot_norm(&self) -> f64 {
+        self.rate_norm
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::model::Planar4;
+    use shared::params::Planar4Params;
+    use shared::scenario::{AdaptationConfig, ThetaHat0, TrajectoryConfig};
+
+    fn law(subtask: SubTaskLaw) -> AdaptiveTask<Planar4, 14> {
+        let m = Planar4::new(Planar4Params::preset("table-2.1").unwrap());
+        let ad = AdaptationConfig {
+            gamma: vec![1.0; 14],
+            theta_hat0: ThetaHat0::Fraction(0.9),
+        };
+        let tr = TaskTrajectory::from_config(&TrajectoryConfig::task_type2(), [0.0; 2]).unwrap();
+        AdaptiveTask::new(m, [10.0; 4], 3.0, 0.0, subtask, &ad, tr)
+    }
+
+    /// q̈_r (analytic: J̇, d/dt J⁺, Ṅ, Ψ̇) equals the time derivative of q̇_r along a
+    /// joint path, for each sub-task.
+    #[test]
+    fn qr_ddot_is_the_derivative_of_qr_dot_along_the_motion() {
+        let path = |t: f64| {
+            (
+                Vec4::new(
+                    0.4 + 0.3 * t.sin(),
+                    0.3 + 0.2 * t,
+                    0.5 - 0.1 * t * t,
+                    0.2 * t.cos(),
+                ),
+                Vec4::new(0.3 * t.cos(), 0.2, -0.2 * t, -0.2 * t.sin()),
+            )
+        };
+        for sub in [
+            SubTaskLaw::None,
+            SubTaskLaw::Linear {
+                gain: 0.1,
+                a: Vec4::new(1.0, -2.0, -0.9, 1.4),
+            },
+            SubTaskLaw::Manipulability { gain: 2.0 },
+        ] {
+            let l = law(sub);
+            let at = |t: f64| {
+                let (q, qd) = path(t);
+                l.reference(t, &q, &qd).unwrap()
+            };
+            let h = 1e-6;
+            for k in 0..12 {
+                let t = 0.25 * k as f64;
+                let fd = (at(t + h).qr_d - at(t - h).qr_d) / (2.0 * h);
+                let an = at(t).qr_dd;
+                assert!(
+                    (fd - an).amax() < 1e-5,
+                    "{sub:?} t={t}: fd {fd:?} vs {an:?}"
+                );
+            }
+        }
+    }
+}
