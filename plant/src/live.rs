@@ -17,6 +17,7 @@ use shared::scenario::Scenario;
 use shared::session::{self, Listen, Notif, Pub, Session, Sub};
 use shared::signals;
 
+use crate::external_force::{joint_torque, ForceProfile};
 use crate::fallback::{validate, Applied, Fallback, Fault};
 use crate::integrator::rk4_substeps;
 
@@ -176,6 +177,7 @@ where
     let mut q = Vec4::from(sc.q0);
     let mut qd = Vec4::from(sc.qd0);
     let mut fb = Fallback::new(sc.fallback.clone());
+    let force = ForceProfile::new(&sc.external_force);
     let mut h = Hists::default();
     let mut c = Counters::default();
     let mut stats_msg = StatsMsg::zeroed(role::PLANT);
@@ -242,6 +244,9 @@ where
         state.q = q.into();
         state.qd = qd.into();
         state.tau_applied = tau_prev;
+        // The external force over [t_k, t_{k+1}), as the wrist sensor reads it at t_k.
+        let f_ext = force.at(state.t_sim);
+        state.f_ext = f_ext;
         state.flags = flags_now;
         state.prev_round_trip_ns = prev_rtt;
         state.t_pub_ns = now_ns();
@@ -376,7 +381,9 @@ where
         flags_now = if lockstep { flags::LOCKSTEP } else { 0 }
             | if fallback { flags::FALLBACK } else { 0 }
             | if safe_mode { flags::SAFE_MODE } else { 0 };
-        let (qn, qdn) = rk4_substeps(&model, &q, &qd, &tau, dt, run.substeps as usize);
+        // The controller's torque passed validation; the environment's Jᵀ f is physics.
+        let tau_total = tau + joint_torque(&model, &q, &f_ext);
+        let (qn, qdn) = rk4_substeps(&model, &q, &qd, &tau_total, dt, run.substeps as usize);
         q = qn;
         qd = qdn;
         tau_prev = tau.into();
