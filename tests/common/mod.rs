@@ -56,7 +56,7 @@ pub fn run(args: &[&str], timeout: Duration) -> Output {
     let pgid = child.id();
     let start = Instant::now();
     loop {
-        if let Some(_) = child.try_wait().unwrap() {
+        if child.try_wait().unwrap().is_some() {
             break;
         }
         if start.elapsed() > timeout {
