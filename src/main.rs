@@ -2,6 +2,7 @@
 //! as three OS processes (re-executing this binary as `hilo plant|controller|monitor`),
 //! supervises them, and writes the run summary. `cargo run --release` = `hilo run`.
 
+mod bench;
 mod clean;
 mod launcher;
 
@@ -31,6 +32,11 @@ enum Command {
     Run(launcher::RunArgs),
     /// List a session's processes and remove resources left by dead ones.
     Clean(clean::CleanArgs),
+    /// Latency benchmark: same-run baselines, the loop matrix, Markdown + JSON + HdrHistogram logs.
+    Bench(bench::BenchArgs),
+    /// One side of a `hilo bench` baseline (started by `hilo bench`).
+    #[command(hide = true)]
+    BenchPeer(bench::baselines::PeerArgs),
     /// The plant role (simulator) and its offline tools: see `hilo plant --help`.
     #[command(disable_help_flag = true)]
     Plant {
@@ -75,6 +81,8 @@ fn main() {
         None => launcher::run(&launcher::RunArgs::default()),
         Some(Command::Run(a)) => launcher::run(&a),
         Some(Command::Clean(a)) => clean::run(&a),
+        Some(Command::Bench(a)) => bench::run(&a),
+        Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),
         Some(Command::Plant { .. })
         | Some(Command::Controller { .. })
         | Some(Command::Monitor { .. }) => {

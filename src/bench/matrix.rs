@@ -1,0 +1,487 @@
+//! The loop matrix: wait mode × mode (lockstep; paced 1, 5, 10, 20 kHz) × controller
+//! (each scenario file) × monitors attached (0, 1, 4, 16) × pinning/SCHED_FIFO on or
+//! off. Each cell starts the real roles as processes (`hilo plant|controller|monitor`,
+//! like `hilo run`, plus N headless monitors), and collects the plant's figures, its
+//! HdrHistogram log, the steal time and the gap detector's count during the cell.
+
+use std::fs::File;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+use shared::args::WaitMode;
+use shared::histogram::Summary;
+use shared::report::{ControllerReport, MonitorReport, PlantReport};
+
+use super::gap::GapCounter;
+
+/// SCHED_FIFO priority of plant and controller in `rt` cells (the gap detector runs at 99).
+pub const RT_PRIO: i32 = 80;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    Lockstep,
+    /// Paced at this rate, Hz.
+    Paced(u32),
+}
+
+impl Mode {
+    pub fn parse(s: &str) -> Option<Mode> {
+        let s = s.trim();
+        if s == "lockstep" {
+            return Some(Mode::Lockstep);
+        }
+        let hz = if let Some(k) = s.strip_suffix('k') {
+            k.parse::<f64>().ok()? * 1000.0
+        } else {
+            s.parse::<f64>().ok()?
+        };
+        (1.0..=100_000.0)
+            .contains(&hz)
+            .then_some(Mode::Paced(hz as u32))
+    }
+}
+
+/// A controller under test: one scenario file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Controller {
+    pub scenario: PathBuf,
+    /// The scenario's name.
+    pub name: String,
+    /// The control law (`fl-pd`, …).
+    pub kind: String,
+    /// The scenario's own rate (lockstep cells keep its dt).
+    pub rate_hz: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellSpec {
+    pub wait: WaitMode,
+    pub mode: Mode,
+    pub controller: Controller,
+    pub monitors: u32,
+    /// Pinned (plant CPU 1, controller CPU 0), SCHED_FIFO 80, mlockall.
+    pub rt: bool,
+    /// Paced: run length, s. Lockstep: ignored (see `cycles`).
+    pub seconds: f64,
+    /// Lockstep: cycles to run.
+    pub cycles: u64,
+}
+
+impl CellSpec {
+    pub fn id(&self) -> String {
+        let mode = match self.mode {
+            Mode::Lockstep => "lockstep".to_string(),
+            Mode::Paced(hz) => format!("paced{hz}"),
+        };
+        format!(
+            "{}-{}-{}-mon{}-{}",
+            self.wait.as_str(),
+            mode,
+            self.controller.name,
+            self.monitors,
+            if self.rt { "rt" } else { "nort" }
+        )
+    }
+    /// Expected wall time (for the ETA and the timeout), s.
+    pub fn expected_s(&self) -> f64 {
+        let run = match self.mode {
+            Mode::Lockstep => {
+                let per = match self.wait {
+                    WaitMode::Spin => 3e-6,
+                    WaitMode::Event => 120e-6,
+                };
+                self.cycles as f64 * per
+            }
+            Mode::Paced(_) => self.seconds,
+        };
+        run + 0.6 + 0.02 * self.monitors as f64
+    }
+    fn duration_arg(&self) -> (f64, f64) {
+        match self.mode {
+            Mode::Lockstep => {
+                let r = self.controller.rate_hz;
+                (r, self.cycles as f64 / r)
+            }
+            Mode::Paced(hz) => (hz as f64, self.seconds),
+        }
+    }
+}
+
+/// What one cell measured. Summaries are the plant's (ns); compute is the controller's.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct CellResult {
+    pub id: String,
+    pub wait: String,
+    pub mode: String,
+    /// 0 for lockstep.
+    pub rate_hz: u32,
+    pub controller: String,
+    pub scenario: String,
+    pub monitors: u32,
+    pub rt: bool,
+    pub cycles: u64,
+    pub cycles_per_s: f64,
+    pub deadline_misses: u64,
+    pub fallback_cycles: u64,
+    /// Plant wake-ups ≥ 10 ms late (paced cells).
+    pub stalls: u64,
+    /// Gap detector (one thread per CPU): wake-ups ≥ 10 ms late during the cell.
+    pub gaps: GapCounter,
+    /// Machine steal time during the cell (/proc/stat, all CPUs), ns.
+    pub steal_ns: u64,
+    /// Samples the monitors missed (summed over monitors): the loop never waits for them.
+    pub monitor_lost_samples: u64,
+    /// 1-minute load average at the start of the cell.
+    pub load1: f64,
+    pub round_trip_ns: Summary,
+    pub transport_out_ns: Summary,
+    pub compute_ns: Summary,
+    pub transport_back_ns: Summary,
+    pub wake_latency_ns: Summary,
+    pub period_jitter_ns: Summary,
+    /// Path of the cell's HdrHistogram interval log, relative to the output directory.
+    pub hist_log: String,
+    pub wall_s: f64,
+    /// Set when a role failed or timed out.
+    pub failure: Option<String>,
+}
+
+impl CellResult {
+    pub fn is_lockstep(&self) -> bool {
+        self.mode == "lockstep"
+    }
+}
+
+/// The 1-minute load average.
+pub fn load1() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0.0)
+}
+
+fn spawn(exe: &Path, args: &[String], log: &Path) -> std::io::Result<Child> {
+    let out = File::create(log)?;
+    let err = out.try_clone()?;
+    let mut cmd = Command::new(exe);
+    cmd.args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::from(out))
+        .stderr(Stdio::from(err));
+    // SAFETY: prctl is async-signal-safe; a killed bench takes its children with it.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    cmd.spawn()
+}
+
+/// Start processes, wait for `main` (index) to finish or `timeout`, then stop the rest:
+/// SIGTERM, `grace`, SIGKILL. Returns the failure, if any. Used by cells and baselines.
+pub(crate) fn supervise(
+    procs: &mut [Proc],
+    main: usize,
+    timeout: Duration,
+    grace: Duration,
+) -> Option<String> {
+    let t0 = Instant::now();
+    let mut failure = None;
+    loop {
+        std::thread::sleep(Duration::from_millis(20));
+        for p in procs.iter_mut() {
+            p.poll();
+        }
+        if let Some(s) = procs[main].status {
+            if !s.success() {
+                failure = Some(format!("{} {}", procs[main].name, describe(&s)));
+            }
+            break;
+        }
+        if let Some(p) = procs
+            .iter()
+            .find(|p| p.status.is_some_and(|s| !s.success()))
+        {
+            failure = Some(format!(
+                "{} {}",
+                p.name,
+                describe(&p.status.expect("checked"))
+            ));
+            break;
+        }
+        if t0.elapsed() > timeout {
+            failure = Some(format!(
+                "timed out after {:.0} s ({} still running)",
+                timeout.as_secs_f64(),
+                procs[main].name
+            ));
+            break;
+        }
+        if shared::signals::stop_requested() {
+            failure = Some("interrupted".into());
+            break;
+        }
+    }
+    // Peers exit on their own after the final message; give them a moment.
+    let until = Instant::now() + grace;
+    while Instant::now() < until && procs.iter().any(|p| p.status.is_none()) {
+        std::thread::sleep(Duration::from_millis(10));
+        for p in procs.iter_mut() {
+            p.poll();
+        }
+    }
+    for p in procs.iter_mut() {
+        p.signal(libc::SIGTERM);
+    }
+    let until = Instant::now() + Duration::from_secs(2);
+    while Instant::now() < until && procs.iter().any(|p| p.status.is_none()) {
+        std::thread::sleep(Duration::from_millis(10));
+        for p in procs.iter_mut() {
+            p.poll();
+        }
+    }
+    for p in procs.iter_mut() {
+        if p.status.is_none() {
+            p.signal(libc::SIGKILL);
+            p.status = p.child.wait().ok();
+        }
+    }
+    failure
+}
+
+fn describe(s: &std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (s.code(), s.signal()) {
+        (Some(c), _) => format!("exited with code {c}"),
+        (None, Some(sig)) => format!("was killed by signal {sig}"),
+        _ => "ended".into(),
+    }
+}
+
+/// A started child process (cells and baselines).
+pub(crate) struct Proc {
+    pub name: String,
+    pub child: Child,
+    pub status: Option<std::process::ExitStatus>,
+}
+
+impl Proc {
+    pub fn start(exe: &Path, args: &[String], log: &Path, name: &str) -> std::io::Result<Proc> {
+        Ok(Proc {
+            name: name.to_string(),
+            child: spawn(exe, args, log)?,
+            status: None,
+        })
+    }
+    fn poll(&mut self) {
+        if self.status.is_none() {
+            if let Ok(Some(s)) = self.child.try_wait() {
+                self.status = Some(s);
+            }
+        }
+    }
+    fn signal(&self, sig: i32) {
+        if self.status.is_none() {
+            // SAFETY: kill on our own child's pid, which we have not reaped yet.
+            unsafe { libc::kill(self.child.id() as i32, sig) };
+        }
+    }
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
+    serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()
+}
+
+/// Session name of cell `idx` of this bench process (≤ 32 characters).
+fn session_name(idx: usize) -> String {
+    format!("bench{}c{idx}", std::process::id())
+}
+
+/// Run one cell. `dir` is the bench's output directory; logs go to `dir/logs/`.
+pub fn run_cell(
+    exe: &Path,
+    spec: &CellSpec,
+    dir: &Path,
+    idx: usize,
+    gaps: &super::GapConfig,
+) -> CellResult {
+    let id = spec.id();
+    let session = session_name(idx);
+    let logs = dir.join("logs");
+    let hlog_rel = format!("hlog/{id}.hlog");
+    let tmp = dir.join("tmp").join(&id);
+    let _ = std::fs::create_dir_all(&logs);
+    let _ = std::fs::create_dir_all(dir.join("hlog"));
+    let _ = std::fs::create_dir_all(&tmp);
+    let (rate, duration) = spec.duration_arg();
+    let mut common = vec![
+        spec.controller.scenario.display().to_string(),
+        format!("--session={session}"),
+        format!("--rate={rate}"),
+        format!("--duration={duration}"),
+        format!("--wait={}", spec.wait.as_str()),
+    ];
+    if spec.mode == Mode::Lockstep {
+        common.push("--lockstep".into());
+    }
+    let rt_args = |cpu: usize| -> Vec<String> {
+        let mut v = common.clone();
+        if spec.rt {
+            v.push(format!("--cpu={cpu}"));
+            v.push(format!("--fifo={RT_PRIO}"));
+            v.push("--mlock".into());
+        }
+        v
+    };
+    let mut result = CellResult {
+        id: id.clone(),
+        wait: spec.wait.as_str().into(),
+        mode: match spec.mode {
+            Mode::Lockstep => "lockstep".into(),
+            Mode::Paced(_) => "paced".into(),
+        },
+        rate_hz: match spec.mode {
+            Mode::Lockstep => 0,
+            Mode::Paced(hz) => hz,
+        },
+        controller: spec.controller.kind.clone(),
+        scenario: spec.controller.name.clone(),
+        monitors: spec.monitors,
+        rt: spec.rt,
+        load1: load1(),
+        hist_log: hlog_rel.clone(),
+        ..CellResult::default()
+    };
+
+    let det = gaps.start();
+    let steal0 = shared::clock::steal_ns().unwrap_or(0);
+    let t0 = Instant::now();
+    let mut procs: Vec<Proc> = Vec::new();
+    let mut start_err = None;
+    // Monitors first (they wait for the plant), then the controller, then the plant,
+    // so the plant's handshake is short and every monitor sees the whole run.
+    for m in 0..spec.monitors {
+        let mut a = vec!["monitor".to_string()];
+        a.extend(common.iter().cloned());
+        a.push("--quiet".into());
+        a.push(format!(
+            "--report={}",
+            tmp.join(format!("monitor{m}.json")).display()
+        ));
+        match Proc::start(
+            exe,
+            &a,
+            &logs.join(format!("{id}.monitor{m}.log")),
+            &format!("monitor {m}"),
+        ) {
+            Ok(p) => procs.push(p),
+            Err(e) => start_err = Some(format!("cannot start monitor: {e}")),
+        }
+    }
+    if spec.monitors > 0 {
+        // Let them create their subscribers before the loop starts.
+        std::thread::sleep(Duration::from_millis(100 + 10 * spec.monitors as u64));
+    }
+    let mut ctl = vec!["controller".to_string()];
+    ctl.extend(rt_args(0));
+    ctl.push(format!(
+        "--report={}",
+        tmp.join("controller.json").display()
+    ));
+    let mut plant = vec!["plant".to_string()];
+    plant.extend(rt_args(1));
+    plant.push(format!("--report={}", tmp.join("plant.json").display()));
+    plant.push(format!("--hist-log={}", dir.join(&hlog_rel).display()));
+    for (name, args, log) in [
+        (
+            "controller",
+            &ctl,
+            logs.join(format!("{id}.controller.log")),
+        ),
+        ("plant", &plant, logs.join(format!("{id}.plant.log"))),
+    ] {
+        match Proc::start(exe, args, &log, name) {
+            Ok(p) => procs.push(p),
+            Err(e) => start_err = Some(format!("cannot start {name}: {e}")),
+        }
+    }
+    let main = procs.len() - 1;
+    let timeout = Duration::from_secs_f64(spec.expected_s() * 3.0 + 20.0);
+    let failure = match start_err {
+        Some(e) => {
+            supervise(&mut procs, main, Duration::ZERO, Duration::ZERO);
+            Some(e)
+        }
+        None => supervise(&mut procs, main, timeout, Duration::from_secs(3)),
+    };
+    result.wall_s = t0.elapsed().as_secs_f64();
+    result.steal_ns = shared::clock::steal_ns()
+        .unwrap_or(0)
+        .saturating_sub(steal0);
+    if let Some(d) = det {
+        result.gaps = d.stop().0;
+    }
+    // The session's resources (a killed role leaves some behind).
+    if let Ok(cfg) = shared::session::session_config(&session) {
+        let _ = shared::session::cleanup_dead_nodes(&cfg);
+    }
+
+    let p: Option<PlantReport> = read_json(&tmp.join("plant.json"));
+    let c: Option<ControllerReport> = read_json(&tmp.join("controller.json"));
+    for m in 0..spec.monitors {
+        if let Some(r) = read_json::<MonitorReport>(&tmp.join(format!("monitor{m}.json"))) {
+            result.monitor_lost_samples += r.lost_samples;
+        }
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+    match p {
+        Some(p) => {
+            result.cycles = p.cycles;
+            let secs = if p.loop_s > 0.0 { p.loop_s } else { p.wall_s };
+            result.cycles_per_s = if secs > 0.0 {
+                p.cycles as f64 / secs
+            } else {
+                0.0
+            };
+            result.deadline_misses = p.deadline_misses;
+            result.fallback_cycles = p.fallback_cycles;
+            result.stalls = p.stalls;
+            result.round_trip_ns = p.round_trip_ns;
+            result.transport_out_ns = p.transport_out_ns;
+            result.compute_ns = p.compute_ns;
+            result.transport_back_ns = p.transport_back_ns;
+            result.wake_latency_ns = p.wake_latency_ns;
+            result.period_jitter_ns = p.period_jitter_ns;
+        }
+        None => {
+            result.failure = Some("the plant wrote no report".into());
+        }
+    }
+    if let Some(c) = c {
+        if c.compute_ns.count > 0 {
+            result.compute_ns = c.compute_ns;
+        }
+    }
+    if failure.is_some() {
+        result.failure = failure;
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_parse_and_label() {
+        assert_eq!(Mode::parse("lockstep"), Some(Mode::Lockstep));
+        assert_eq!(Mode::parse("10k"), Some(Mode::Paced(10_000)));
+        assert_eq!(Mode::parse("1000"), Some(Mode::Paced(1000)));
+        assert_eq!(Mode::parse("0"), None);
+        assert_eq!(Mode::parse("fast"), None);
+    }
+}

@@ -1,0 +1,728 @@
+//! `hilo bench`: the latency benchmark of issue 8. Runs same-run baselines (atomic
+//! floor, raw iceoryx2 ping-pong, Unix-socket ping-pong blocking and spinning,
+//! clock_nanosleep wake-ups) and the loop matrix, and writes a Markdown report, a JSON
+//! document with the ratios, and HdrHistogram interval logs. See docs/performance.md.
+
+pub mod baselines;
+pub mod gap;
+pub mod matrix;
+pub mod report;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use shared::args::WaitMode;
+use shared::histogram::fmt_ns;
+
+use baselines::PeerResult;
+use matrix::{CellSpec, Controller, Mode, Proc, RT_PRIO};
+use report::{Baseline, BenchReport, Meta};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// A small subset of the matrix and the baselines (under 3 minutes).
+    #[arg(long)]
+    pub quick: bool,
+    /// Output directory: report.md, bench.json, hlog/ (HdrHistogram logs), logs/.
+    /// Default: target/bench/<UTC time>.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Also write the JSON document here.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Also write the Markdown report here.
+    #[arg(long, value_name = "PATH")]
+    pub report: Option<PathBuf>,
+    /// Scenario files, one per controller under test. Default: every scenarios/*.toml.
+    #[arg(long, value_delimiter = ',', value_name = "FILE,…")]
+    pub scenarios: Vec<PathBuf>,
+    /// Wait modes (default: spin,event).
+    #[arg(long, value_delimiter = ',', value_enum, value_name = "spin,event")]
+    pub waits: Vec<WaitMode>,
+    /// Modes: lockstep and/or paced rates in Hz or with a k suffix (default: lockstep,1k,5k,10k,20k).
+    #[arg(long, value_delimiter = ',', value_name = "lockstep,1k,…")]
+    pub modes: Vec<String>,
+    /// Monitors attached (default: 0,1,4,16).
+    #[arg(long, value_delimiter = ',', value_name = "N,…")]
+    pub monitors: Vec<u32>,
+    /// Pinning + SCHED_FIFO + mlockall on and/or off (default: on,off).
+    #[arg(long, value_delimiter = ',', value_enum, value_name = "on,off")]
+    pub rt: Vec<OnOff>,
+    /// Length of each paced cell and each nanosleep baseline, s.
+    #[arg(long, default_value_t = 3.0, value_name = "S")]
+    pub cell_seconds: f64,
+    /// Cycles of each lockstep spin cell (event cells run a tenth of this).
+    #[arg(long, default_value_t = 200_000, value_name = "N")]
+    pub lockstep_cycles: u64,
+    /// Length of the paced 10 kHz spin soak cell, s (0: none; --quick: none).
+    #[arg(long, default_value_t = 60.0, value_name = "S")]
+    pub soak: f64,
+    /// Round trips of each spinning ping-pong baseline (blocking ones run a fifth).
+    #[arg(long, default_value_t = 100_000, value_name = "N")]
+    pub iters: u64,
+    /// Do not run the gap detector threads.
+    #[arg(long)]
+    pub no_gap_detector: bool,
+    /// Gap detector wake-up period, µs. Each wake-up preempts whatever runs on that CPU
+    /// (a few µs), so a short period shows in the loop's p99.9; a stall is detected
+    /// when it lasts ≥ 10 ms + up to one period.
+    #[arg(long, default_value_t = 10_000, value_name = "US")]
+    pub gap_period_us: u64,
+    /// Run the monitor dimension for the reference controller (fl-pd) only; the other
+    /// controllers get the first --monitors value. Cuts the full matrix by ~4× per controller.
+    #[arg(long)]
+    pub monitors_ref_only: bool,
+    /// Print the plan and exit.
+    #[arg(long)]
+    pub list: bool,
+}
+
+/// How the gap detector runs during each cell and baseline.
+pub struct GapConfig {
+    pub enabled: bool,
+    pub period_ns: u64,
+    pub cpus: Vec<usize>,
+}
+
+impl GapConfig {
+    pub fn start(&self) -> Option<gap::GapDetector> {
+        self.enabled
+            .then(|| gap::GapDetector::start(&self.cpus, self.period_ns, true))
+    }
+    fn describe(&self) -> String {
+        if self.enabled {
+            format!(
+                "one SCHED_FIFO 99 thread per CPU ({}), {} µs period, ≥ 10 ms late = gap",
+                self.cpus.len(),
+                self.period_ns / 1000
+            )
+        } else {
+            "off".into()
+        }
+    }
+}
+
+/// One baseline to run.
+#[derive(Clone, Debug)]
+pub struct BaselineSpec {
+    pub kind: &'static str,
+    pub wait: &'static str,
+    pub rt: bool,
+    pub rate_hz: u32,
+    pub iters: u64,
+    pub warmup: u64,
+}
+
+impl BaselineSpec {
+    fn expected_s(&self) -> f64 {
+        let per = match (self.kind, self.wait) {
+            ("nanosleep", _) => 1.0 / self.rate_hz.max(1) as f64,
+            ("floor", _) => 0.5e-6,
+            (_, "spin") => 3e-6,
+            _ => 100e-6,
+        };
+        (self.iters + self.warmup) as f64 * per + 0.3
+    }
+    fn label(&self) -> String {
+        let b = Baseline {
+            kind: self.kind.into(),
+            wait: self.wait.into(),
+            rt: self.rt,
+            rate_hz: self.rate_hz,
+            ..Baseline::default()
+        };
+        b.id()
+    }
+}
+
+pub enum Item {
+    Baseline(BaselineSpec),
+    Cell(CellSpec),
+}
+
+impl Item {
+    fn expected_s(&self) -> f64 {
+        match self {
+            Item::Baseline(b) => b.expected_s(),
+            Item::Cell(c) => c.expected_s(),
+        }
+    }
+    fn label(&self) -> String {
+        match self {
+            Item::Baseline(b) => format!("baseline {}", b.label()),
+            Item::Cell(c) => format!("cell {}", c.id()),
+        }
+    }
+}
+
+/// The controllers under test: the given scenario files, or every `scenarios/*.toml`.
+pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
+    let mut files: Vec<PathBuf> = given.to_vec();
+    if files.is_empty() {
+        if let Ok(rd) = std::fs::read_dir("scenarios") {
+            files = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .collect();
+        }
+        files.sort();
+    }
+    let mut out = Vec::new();
+    for f in files {
+        match shared::scenario::Scenario::load(Some(&f)) {
+            Ok(s) => out.push(Controller {
+                scenario: f.clone(),
+                name: s.name.clone(),
+                kind: s.controller.kind.as_str().to_string(),
+                rate_hz: s.run.rate_hz,
+            }),
+            Err(e) => eprintln!("hilo bench: skipping {}: {e}", f.display()),
+        }
+    }
+    // The reference controller first: fl-pd, the loop's default.
+    out.sort_by_key(|c| c.name != "fl-pd");
+    out
+}
+
+/// Build the plan: baselines first, then the cells, the soak cell last.
+pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
+    let waits = if a.waits.is_empty() {
+        vec![WaitMode::Spin, WaitMode::Event]
+    } else {
+        a.waits.clone()
+    };
+    let modes: Vec<Mode> = if a.modes.is_empty() {
+        vec![
+            Mode::Lockstep,
+            Mode::Paced(1000),
+            Mode::Paced(5000),
+            Mode::Paced(10_000),
+            Mode::Paced(20_000),
+        ]
+    } else {
+        a.modes
+            .iter()
+            .map(|m| {
+                Mode::parse(m).ok_or_else(|| format!("--modes: `{m}` is not lockstep or a rate"))
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let monitors = if a.monitors.is_empty() {
+        vec![0, 1, 4, 16]
+    } else {
+        a.monitors.clone()
+    };
+    if monitors.iter().any(|&m| m > 16) {
+        return Err("--monitors: at most 16 (the services allow 16 monitors)".into());
+    }
+    let rts: Vec<bool> = if a.rt.is_empty() {
+        vec![true, false]
+    } else {
+        a.rt.iter().map(|r| *r == OnOff::On).collect()
+    };
+    if !(a.cell_seconds.is_finite() && a.cell_seconds > 0.0) {
+        return Err("--cell-seconds must be > 0".into());
+    }
+    if ctrls.is_empty() {
+        return Err("no usable scenario files (give --scenarios)".into());
+    }
+    let spin_iters = a.iters.max(100);
+    let block_iters = (a.iters / 5).max(100);
+    let mut items = Vec::new();
+    let bl = |kind, wait, rt, rate_hz, iters: u64| {
+        Item::Baseline(BaselineSpec {
+            kind,
+            wait,
+            rt,
+            rate_hz,
+            iters,
+            warmup: (iters / 10).max(10),
+        })
+    };
+    let cell = |wait, mode, c: &Controller, monitors, rt, seconds: f64| {
+        let cycles = match wait {
+            WaitMode::Spin => a.lockstep_cycles,
+            WaitMode::Event => (a.lockstep_cycles / 10).max(100),
+        };
+        Item::Cell(CellSpec {
+            wait,
+            mode,
+            controller: c.clone(),
+            monitors,
+            rt,
+            seconds,
+            cycles,
+        })
+    };
+    let secs = a.cell_seconds;
+    let ns_iters = |hz: u32| ((hz as f64 * secs) as u64).max(100);
+    if a.quick {
+        // The figures the ratios need, pinned, plus one monitor and one 10 kHz cell.
+        let r = &ctrls[0];
+        items.push(bl("floor", "spin", true, 0, spin_iters));
+        items.push(bl("iceoryx2", "spin", true, 0, spin_iters));
+        items.push(bl("iceoryx2", "event", true, 0, block_iters));
+        items.push(bl("uds", "event", true, 0, block_iters));
+        items.push(bl("uds", "spin", true, 0, spin_iters));
+        items.push(bl("nanosleep", "sleep", true, 1000, ns_iters(1000)));
+        for c in ctrls {
+            items.push(cell(WaitMode::Spin, Mode::Lockstep, c, 0, true, secs));
+        }
+        items.push(cell(WaitMode::Spin, Mode::Lockstep, r, 16, true, secs));
+        items.push(cell(WaitMode::Event, Mode::Lockstep, r, 0, true, secs));
+        items.push(cell(WaitMode::Spin, Mode::Paced(1000), r, 0, true, secs));
+        items.push(cell(WaitMode::Event, Mode::Paced(1000), r, 0, true, secs));
+        items.push(cell(WaitMode::Spin, Mode::Paced(10_000), r, 0, true, secs));
+        return Ok(items);
+    }
+    items.push(bl("floor", "spin", true, 0, spin_iters));
+    for &rt in &rts {
+        for &w in &waits {
+            let (ws, n) = match w {
+                WaitMode::Spin => ("spin", spin_iters),
+                WaitMode::Event => ("event", block_iters),
+            };
+            items.push(bl("iceoryx2", ws, rt, 0, n));
+            items.push(bl("uds", ws, rt, 0, n));
+        }
+        for m in &modes {
+            if let Mode::Paced(hz) = m {
+                items.push(bl("nanosleep", "sleep", rt, *hz, ns_iters(*hz)));
+            }
+        }
+        // The wake-up ratio needs the 1 kHz nanosleep figure even if 1 kHz is not a mode.
+        if !modes.contains(&Mode::Paced(1000)) {
+            items.push(bl("nanosleep", "sleep", rt, 1000, ns_iters(1000)));
+        }
+    }
+    for &rt in &rts {
+        for &w in &waits {
+            for &m in &modes {
+                for (ci, c) in ctrls.iter().enumerate() {
+                    let mons = if a.monitors_ref_only && ci > 0 {
+                        &monitors[..1]
+                    } else {
+                        &monitors[..]
+                    };
+                    for &mon in mons {
+                        items.push(cell(w, m, c, mon, rt, secs));
+                    }
+                }
+            }
+        }
+    }
+    if a.soak > 0.0 {
+        items.push(cell(
+            WaitMode::Spin,
+            Mode::Paced(10_000),
+            &ctrls[0],
+            0,
+            rts.contains(&true),
+            a.soak,
+        ));
+    }
+    Ok(items)
+}
+
+/// A one-line progress display: `[i/n] elapsed, ETA, what runs now`.
+struct Progress {
+    t0: Instant,
+    total_s: f64,
+    done_s: f64,
+    n: usize,
+    tty: bool,
+}
+
+impl Progress {
+    fn show(&self, i: usize, label: &str) {
+        let el = self.t0.elapsed().as_secs_f64();
+        // Scale the estimate by how the finished items compared with theirs.
+        let scale = if self.done_s > 1.0 {
+            el / self.done_s
+        } else {
+            1.0
+        };
+        let eta = ((self.total_s - self.done_s) * scale).max(0.0);
+        let width = 24;
+        let filled = (width as f64 * self.done_s / self.total_s.max(1e-9)).round() as usize;
+        let bar: String = "#".repeat(filled.min(width)) + &"-".repeat(width - filled.min(width));
+        let line = format!(
+            "[{bar}] {}/{} {:>4.0}s elapsed, ~{:.0}s left  {label}",
+            i + 1,
+            self.n,
+            el,
+            eta
+        );
+        if self.tty {
+            eprint!("\r\x1b[2K{line}");
+        } else {
+            eprintln!("{line}");
+        }
+    }
+    fn finish(&self) {
+        if self.tty {
+            eprintln!();
+        }
+    }
+}
+
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+fn command_output(cmd: &str, args: &[&str]) -> String {
+    std::process::Command::new(cmd)
+        .args(args)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// Run one baseline: its peer processes (echo side on CPU 0, measuring side on CPU 1).
+fn run_baseline(
+    exe: &Path,
+    b: &BaselineSpec,
+    dir: &Path,
+    idx: usize,
+    gaps: &GapConfig,
+) -> Baseline {
+    let id = b.label();
+    let logs = dir.join("logs");
+    let _ = std::fs::create_dir_all(&logs);
+    let _ = std::fs::create_dir_all(dir.join("hlog"));
+    let out = dir.join(format!("logs/{id}.json"));
+    let hlog_rel = format!("hlog/baseline-{id}.hlog");
+    let name = match b.kind {
+        "uds" => std::env::temp_dir()
+            .join(format!("hilo-bench-{}-{idx}.sock", std::process::id()))
+            .display()
+            .to_string(),
+        _ => format!("hilo_bench{}", std::process::id()),
+    };
+    let (peer_kind, echo_kind) = match b.kind {
+        "floor" => ("floor", None),
+        "iceoryx2" => ("iox-ping", Some("iox-pong")),
+        "uds" => ("uds-ping", Some("uds-pong")),
+        _ => ("nanosleep", None),
+    };
+    let args = |kind: &str, cpu: usize, measuring: bool| -> Vec<String> {
+        let mut v = vec![
+            "bench-peer".to_string(),
+            kind.to_string(),
+            format!("--name={name}"),
+            format!("--wait={}", if b.wait == "spin" { "spin" } else { "event" }),
+            format!("--iters={}", b.iters),
+            format!("--warmup={}", b.warmup),
+        ];
+        if b.rate_hz > 0 {
+            v.push(format!("--rate={}", b.rate_hz));
+        }
+        if b.rt && kind != "floor" {
+            v.push(format!("--cpu={cpu}"));
+            v.push(format!("--fifo={RT_PRIO}"));
+            v.push("--mlock".into());
+        }
+        if measuring {
+            v.push(format!("--out={}", out.display()));
+            v.push(format!("--hist-log={}", dir.join(&hlog_rel).display()));
+        }
+        v
+    };
+    let load = matrix::load1();
+    let det = gaps.start();
+    let steal0 = shared::clock::steal_ns().unwrap_or(0);
+    let mut procs = Vec::new();
+    let mut failure = None;
+    if let Some(e) = echo_kind {
+        match Proc::start(
+            exe,
+            &args(e, 0, false),
+            &logs.join(format!("{id}.echo.log")),
+            e,
+        ) {
+            Ok(p) => procs.push(p),
+            Err(e) => failure = Some(format!("cannot start echo peer: {e}")),
+        }
+    }
+    match Proc::start(
+        exe,
+        &args(peer_kind, 1, true),
+        &logs.join(format!("{id}.log")),
+        peer_kind,
+    ) {
+        Ok(p) => procs.push(p),
+        Err(e) => failure = Some(format!("cannot start peer: {e}")),
+    }
+    if !procs.is_empty() {
+        let main = procs.len() - 1;
+        let timeout = Duration::from_secs_f64(b.expected_s() * 4.0 + 20.0);
+        let f = if failure.is_some() {
+            matrix::supervise(&mut procs, main, Duration::ZERO, Duration::ZERO)
+        } else {
+            matrix::supervise(&mut procs, main, timeout, Duration::from_secs(2))
+        };
+        failure = failure.or(f);
+    }
+    let steal = shared::clock::steal_ns()
+        .unwrap_or(0)
+        .saturating_sub(steal0);
+    let gaps_seen = det.map(|d| d.stop().0).unwrap_or_default();
+    let result: PeerResult = std::fs::read_to_string(&out)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    if result.iters == 0 && failure.is_none() {
+        failure = Some("the measuring peer wrote no result".into());
+    }
+    let _ = std::fs::remove_file(&out);
+    Baseline {
+        kind: b.kind.into(),
+        wait: b.wait.into(),
+        rt: b.rt,
+        rate_hz: b.rate_hz,
+        result,
+        steal_ns: steal,
+        gaps: gaps_seen,
+        load1: load,
+        hist_log: hlog_rel,
+        failure,
+    }
+}
+
+/// Remove the one `…global_mgmt` file iceoryx2 leaves in /dev/shm per prefix even
+/// after a clean exit (notes §11), for the prefixes this bench used.
+fn remove_prefix_leftovers(prefixes: &[String]) {
+    if let Ok(rd) = std::fs::read_dir("/dev/shm") {
+        for e in rd.flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            if n.contains("global_mgmt") && prefixes.iter().any(|p| n.starts_with(p.as_str())) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+pub fn run(a: &BenchArgs) -> i32 {
+    match run_inner(a) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("hilo bench: error: {e}");
+            2
+        }
+    }
+}
+
+fn run_inner(a: &BenchArgs) -> Result<(), String> {
+    let ctrls = controllers(&a.scenarios);
+    let items = plan(a, &ctrls)?;
+    let total_s: f64 = items.iter().map(|i| i.expected_s()).sum();
+    if a.list {
+        for i in &items {
+            println!("{:>6.1}s  {}", i.expected_s(), i.label());
+        }
+        println!(
+            "{} items, about {:.0} s (+ start-up of each)",
+            items.len(),
+            total_s
+        );
+        return Ok(());
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find own executable: {e}"))?;
+    let stamp = utc_now().replace([' ', ':'], "-");
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("target/bench").join(&stamp));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    shared::signals::install();
+    let ncpu = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let gaps = GapConfig {
+        enabled: !a.no_gap_detector,
+        period_ns: a.gap_period_us.max(100) * 1000,
+        cpus: (0..ncpu).collect(),
+    };
+    let mut meta = Meta {
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        started_utc: utc_now(),
+        kernel: command_output("uname", &["-r"]),
+        cpus: ncpu,
+        load_before: loadavg(),
+        quick: a.quick,
+        gap_detector: gaps.describe(),
+        git_rev: command_output("git", &["rev-parse", "--short", "HEAD"]),
+        ..Meta::default()
+    };
+    eprintln!(
+        "hilo bench: {} items ({} controller(s): {}), about {:.0} s; output in {}; load average {}",
+        items.len(),
+        ctrls.len(),
+        ctrls
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        total_s,
+        dir.display(),
+        meta.load_before
+    );
+    let steal0 = shared::clock::steal_ns().unwrap_or(0);
+    let t0 = Instant::now();
+    let mut prog = Progress {
+        t0,
+        total_s,
+        done_s: 0.0,
+        n: items.len(),
+        tty: std::io::stderr().is_terminal(),
+    };
+    let mut rep = BenchReport::default();
+    let soak_idx = (!a.quick && a.soak > 0.0).then(|| items.len() - 1);
+    for (i, item) in items.iter().enumerate() {
+        if shared::signals::stop_requested() {
+            eprintln!("\nhilo bench: interrupted; writing what was measured");
+            break;
+        }
+        prog.show(i, &item.label());
+        match item {
+            Item::Baseline(b) => {
+                let r = run_baseline(&exe, b, &dir, i, &gaps);
+                if let Some(f) = &r.failure {
+                    eprintln!("\nhilo bench: baseline {}: {f}", r.id());
+                }
+                rep.baselines.push(r);
+            }
+            Item::Cell(c) => {
+                let r = matrix::run_cell(&exe, c, &dir, i, &gaps);
+                if let Some(f) = &r.failure {
+                    eprintln!("\nhilo bench: cell {}: {f}", r.id);
+                }
+                if Some(i) == soak_idx {
+                    rep.soak = Some(r.id.clone());
+                }
+                rep.cells.push(r);
+            }
+        }
+        prog.done_s += item.expected_s();
+    }
+    prog.finish();
+    remove_prefix_leftovers(&[
+        format!("hilo_bench{}_", std::process::id()),
+        format!("hilo_bench{}c", std::process::id()),
+    ]);
+    let _ = std::fs::remove_dir_all(dir.join("tmp"));
+
+    meta.wall_s = t0.elapsed().as_secs_f64();
+    meta.load_after = loadavg();
+    meta.steal_total_ns = shared::clock::steal_ns()
+        .unwrap_or(0)
+        .saturating_sub(steal0);
+    let reference = ctrls[0].name.clone();
+    rep.ratios = report::compute_ratios(&rep.cells, &rep.baselines, &reference);
+    rep.compute_p999_ns_max = rep.ratios.compute_p999_ns_max;
+    rep.compute_p999_ns_by_controller = report::compute_by_controller(&rep.cells);
+    rep.monitor_effect = report::monitor_effect(&rep.cells);
+    rep.targets = report::targets(&rep.ratios, &rep.cells, rep.soak.as_deref());
+    rep.meta = meta;
+
+    let json = serde_json::to_string_pretty(&rep).map_err(|e| e.to_string())? + "\n";
+    let md = report::markdown(&rep);
+    let write = |p: &Path, text: &str| {
+        if let Some(d) = p.parent() {
+            let _ = std::fs::create_dir_all(d);
+        }
+        std::fs::write(p, text).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    write(&dir.join("bench.json"), &json)?;
+    write(&dir.join("report.md"), &md)?;
+    if let Some(p) = &a.json {
+        write(p, &json)?;
+    }
+    if let Some(p) = &a.report {
+        write(p, &md)?;
+    }
+    print_summary(&rep);
+    eprintln!(
+        "hilo bench: done in {:.0} s: {}/report.md, {}/bench.json, {}/hlog/",
+        rep.meta.wall_s,
+        dir.display(),
+        dir.display(),
+        dir.display()
+    );
+    Ok(())
+}
+
+fn print_summary(r: &BenchReport) {
+    let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
+    println!("ratios (this run):");
+    println!(
+        "  loop_vs_iceoryx2_p50   {}  (transport only {})",
+        f(r.ratios.loop_vs_iceoryx2_p50),
+        f(r.ratios.loop_transport_vs_iceoryx2_p50)
+    );
+    println!("  loop_vs_uds_p50        {}", f(r.ratios.loop_vs_uds_p50));
+    println!(
+        "  loop_vs_uds_spin_p50   {}",
+        f(r.ratios.loop_vs_uds_spin_p50)
+    );
+    println!("  loop_vs_floor_p50      {}", f(r.ratios.loop_vs_floor_p50));
+    println!(
+        "  wake_vs_nanosleep_p99  {}  (event cell {})",
+        f(r.ratios.wake_vs_nanosleep_p99),
+        f(r.ratios.wake_vs_nanosleep_p99_event)
+    );
+    println!(
+        "  compute_p999_ns_max    {}",
+        r.ratios.compute_p999_ns_max.map_or("—".to_string(), fmt_ns)
+    );
+    for t in &r.targets {
+        println!(
+            "  target {:<40} want {:<10} {}",
+            t.name,
+            t.want,
+            match t.met {
+                Some(true) => "met",
+                Some(false) => "MISSED",
+                None => "not measured",
+            }
+        );
+    }
+    let failed = r.cells.iter().filter(|c| c.failure.is_some()).count()
+        + r.baselines.iter().filter(|b| b.failure.is_some()).count();
+    if failed > 0 {
+        println!("  {failed} item(s) failed: see the report");
+    }
+}
