@@ -13,7 +13,7 @@
 //! force is `f/k`. The null-space part of q̇_r is zero, so `−K s` damps any
 //! null-space motion (the null-space damping).
 
-use nalgebra::Vector2;
+use nalgebra::{SVector, Vector2};
 use shared::model::{RobotModel, Vec4};
 use shared::scenario::ReferenceModel;
 
@@ -26,6 +26,8 @@ const MAX_STEP_S: f64 = 0.1;
 #[derive(Clone, Debug)]
 pub struct Impedance<R, const NP: usize> {
     model: R,
+    /// The model's Θ: `Y(q, q̇, q̇_r, q̈_r) Θ = M q̈_r + C q̇_r + G` in one pass.
+    theta: SVector<f64, NP>,
     ks: Vec4,
     lambda1: f64,
     mass: f64,
@@ -48,6 +50,7 @@ impl<R: RobotModel<2, NP>, const NP: usize> Impedance<R, NP> {
         x_eq: [f64; 2],
     ) -> Self {
         Impedance {
+            theta: model.theta(),
             model,
             ks: Vec4::from(ks),
             lambda1,
@@ -118,9 +121,9 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
         let qr_d = p.jp * xr_d;
         let qr_dd = p.jp_dot * xr_d + p.jp * xr_dd;
         let s = qd - qr_d;
-        let tau = self.model.mass_matrix(q) * qr_dd
-            + self.model.coriolis(q, qd) * qr_d
-            + self.model.gravity(q)
+        // M q̈_r + C(q, q̇) q̇_r + G through the regressor: one pass over the shared
+        // trigonometry instead of three separate model evaluations.
+        let tau = self.model.regressor(q, qd, &qr_d, &qr_dd) * self.theta
             - self.ks.component_mul(&s)
             - j.transpose() * f;
         let tau = finite(tau)?;
