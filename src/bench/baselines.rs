@@ -1,5 +1,6 @@
 //! Baselines measured in the same run as the loop, so every claim is a ratio:
-//! (a) a raw iceoryx2 ping-pong of a 160-byte `repr(C)` message between two processes,
+//! (a) a raw iceoryx2 ping-pong between two processes of a `repr(C)` message the size
+//!     of the loop's `StateMsg` (its own prefix and service names: it never meets a loop),
 //! (b) the same ping-pong over a Unix domain socket, blocking and spinning,
 //! (c) `clock_nanosleep` wake-up latency at a fixed rate (cyclictest-like),
 //! (d) the physical floor: an atomic ping-pong between two threads pinned to two cores.
@@ -21,28 +22,28 @@ use serde::{Deserialize, Serialize};
 use shared::clock::{now_ns, sleep_until_ns};
 use shared::histogram::{LatencyHistogram, Summary};
 
-/// Size of the ping-pong message: the loop's `StateMsg`.
-pub const MSG_BYTES: usize = 160;
+/// Size of the ping-pong message: the loop's `StateMsg` (176 bytes in v2).
+pub const MSG_BYTES: usize = std::mem::size_of::<shared::messages::StateMsg>();
 /// Sequence number that tells the echo side to exit.
 const STOP: u64 = u64::MAX;
 
-/// The raw iceoryx2 baseline's message: 160 bytes like `StateMsg`, its own type name.
+/// The raw iceoryx2 baseline's message: as large as `StateMsg`, its own type name.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("hilo::bench::Msg160/v1")]
+#[type_name("hilo::bench::PingMsg/v1")]
 #[repr(C)]
-pub struct Msg160 {
+pub struct PingMsg {
     pub seq: u64,
     pub t_ns: u64,
-    pub pad: [u64; 18],
+    pub pad: [u8; MSG_BYTES - 16],
 }
-const _: () = assert!(std::mem::size_of::<Msg160>() == MSG_BYTES);
+const _: () = assert!(std::mem::size_of::<PingMsg>() == MSG_BYTES);
 
-impl Msg160 {
+impl PingMsg {
     fn new(seq: u64) -> Self {
-        Msg160 {
+        PingMsg {
             seq,
             t_ns: now_ns(),
-            pad: [0; 18],
+            pad: [0; MSG_BYTES - 16],
         }
     }
 }
@@ -185,8 +186,8 @@ type Svc = ipc::Service;
 
 struct IoxPorts {
     _node: Node<Svc>,
-    tx: iceoryx2::port::publisher::Publisher<Svc, Msg160, ()>,
-    rx: iceoryx2::port::subscriber::Subscriber<Svc, Msg160, ()>,
+    tx: iceoryx2::port::publisher::Publisher<Svc, PingMsg, ()>,
+    rx: iceoryx2::port::subscriber::Subscriber<Svc, PingMsg, ()>,
     notify: iceoryx2::port::notifier::Notifier<Svc>,
     listen: iceoryx2::port::listener::Listener<Svc>,
 }
@@ -212,7 +213,7 @@ fn iox_ports(name: &str, ping_side: bool) -> Result<IoxPorts, String> {
         for _ in 0..50 {
             match node
                 .service_builder(&sn)
-                .publish_subscribe::<Msg160>()
+                .publish_subscribe::<PingMsg>()
                 .max_publishers(1)
                 .max_subscribers(1)
                 .subscriber_max_buffer_size(4)
@@ -278,7 +279,7 @@ fn iox_ports(name: &str, ping_side: bool) -> Result<IoxPorts, String> {
 
 /// Wait for a message with `seq >= want` (older echoes of the handshake are dropped).
 /// `None` on timeout or stop request.
-fn iox_wait(p: &IoxPorts, want: u64, spin: bool, timeout_ns: u64) -> Option<Msg160> {
+fn iox_wait(p: &IoxPorts, want: u64, spin: bool, timeout_ns: u64) -> Option<PingMsg> {
     let until = now_ns().saturating_add(timeout_ns);
     let mut n: u32 = 0;
     loop {
@@ -307,7 +308,7 @@ fn iox_ping(a: &PeerArgs, spin: bool) -> Result<LatencyHistogram, String> {
     // Handshake: offer seq 0 until the echo side answers (connections are lazy).
     let t_end = now_ns() + 10_000_000_000;
     loop {
-        let _ = p.tx.send_copy(Msg160::new(0));
+        let _ = p.tx.send_copy(PingMsg::new(0));
         let _ = p.notify.notify();
         if iox_wait(&p, 0, spin, 5_000_000).is_some() {
             break;
@@ -319,7 +320,7 @@ fn iox_ping(a: &PeerArgs, spin: bool) -> Result<LatencyHistogram, String> {
     let mut h = LatencyHistogram::new();
     for i in 1..=(a.warmup + a.iters) {
         let t0 = now_ns();
-        p.tx.send_copy(Msg160::new(i))
+        p.tx.send_copy(PingMsg::new(i))
             .map_err(|e| format!("send: {e:?}"))?;
         if !spin {
             let _ = p.notify.notify();
@@ -332,7 +333,7 @@ fn iox_ping(a: &PeerArgs, spin: bool) -> Result<LatencyHistogram, String> {
             h.record(t1 - t0);
         }
     }
-    let _ = p.tx.send_copy(Msg160::new(STOP));
+    let _ = p.tx.send_copy(PingMsg::new(STOP));
     let _ = p.notify.notify();
     std::thread::sleep(Duration::from_millis(20));
     Ok(h)
@@ -396,7 +397,7 @@ fn write_full(s: &mut UnixStream, buf: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// The measuring side of the socket ping-pong: `iters` round trips of 160 bytes after
+/// The measuring side of the socket ping-pong: `iters` round trips of `MSG_BYTES` after
 /// `warmup`, then a STOP message. `spin`: non-blocking reads in a busy loop.
 pub fn uds_ping(
     mut s: UnixStream,

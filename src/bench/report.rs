@@ -455,8 +455,9 @@ pub fn markdown(r: &BenchReport) -> String {
     let _ = writeln!(m, "## Baselines (same run)\n");
     let _ = writeln!(
         m,
-        "Latency = round trip (ping-pong, 160 B each way) or wake-up latency (nanosleep). \
-         Percentiles p50 / p99 / p99.9 / max.\n"
+        "Latency = round trip (ping-pong, {} B each way, the size of `StateMsg`) or wake-up latency (nanosleep). \
+         Percentiles p50 / p99 / p99.9 / max.\n",
+        super::baselines::MSG_BYTES
     );
     let _ = writeln!(
         m,
