@@ -58,6 +58,10 @@ pub struct BenchArgs {
     /// Length of each paced cell and each nanosleep baseline, s.
     #[arg(long, default_value_t = 3.0, value_name = "S")]
     pub cell_seconds: f64,
+    /// Paced cells and nanosleep baselines run at least this many cycles (a 1 kHz p99
+    /// needs thousands of samples), even if that is longer than --cell-seconds.
+    #[arg(long, default_value_t = 5000, value_name = "N")]
+    pub min_paced_cycles: u64,
     /// Cycles of each lockstep spin cell (event cells run a tenth of this).
     #[arg(long, default_value_t = 200_000, value_name = "N")]
     pub lockstep_cycles: u64,
@@ -247,6 +251,10 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
         })
     };
     let cell = |wait, mode, c: &Controller, monitors, rt, seconds: f64| {
+        let seconds = match mode {
+            Mode::Paced(hz) => seconds.max(a.min_paced_cycles as f64 / hz as f64),
+            Mode::Lockstep => seconds,
+        };
         let cycles = match wait {
             WaitMode::Spin => a.lockstep_cycles,
             WaitMode::Event => (a.lockstep_cycles / 10).max(100),
@@ -262,7 +270,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
         })
     };
     let secs = a.cell_seconds;
-    let ns_iters = |hz: u32| ((hz as f64 * secs) as u64).max(100);
+    let ns_iters = |hz: u32| ((hz as f64 * secs) as u64).max(a.min_paced_cycles.max(100));
     if a.quick {
         // The figures the ratios need, pinned, plus one monitor and one 10 kHz cell.
         let r = &ctrls[0];
