@@ -4,7 +4,9 @@
 
 mod bench;
 mod clean;
+mod hil_test;
 mod launcher;
+mod soak;
 
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
@@ -32,6 +34,10 @@ enum Command {
     Run(launcher::RunArgs),
     /// List a session's processes and remove resources left by dead ones.
     Clean(clean::CleanArgs),
+    /// Run scenarios as HIL-style tests: check their [expect] tables, write JUnit XML.
+    Test(hil_test::TestArgs),
+    /// Long lockstep run: nothing lost or duplicated, no process grows (not in `cargo test`).
+    Soak(soak::SoakArgs),
     /// Latency benchmark: same-run baselines, the loop matrix, Markdown + JSON + HdrHistogram logs.
     Bench(bench::BenchArgs),
     /// One side of a `hilo bench` baseline (started by `hilo bench`).
@@ -81,6 +87,8 @@ fn main() {
         None => launcher::run(&launcher::RunArgs::default()),
         Some(Command::Run(a)) => launcher::run(&a),
         Some(Command::Clean(a)) => clean::run(&a),
+        Some(Command::Test(a)) => hil_test::run(&a),
+        Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),
         Some(Command::Plant { .. })
