@@ -2,6 +2,7 @@
 //! SIGINT/SIGTERM, stop everyone when one dies (saying which and why), and write the
 //! run summary from the roles' reports.
 
+use std::io::IsTerminal;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
@@ -52,6 +53,16 @@ pub struct RunArgs {
     /// Do not start a monitor.
     #[arg(long)]
     pub no_monitor: bool,
+    /// Run a task-space law with its sub-task off (Ψ = 0). The manipulability
+    /// experiment (`compare_without_subtask`) does this itself for its second run.
+    #[arg(long)]
+    pub no_subtask: bool,
+    /// Record every message to this MCAP file (the monitor does; lossless in lockstep).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Write HdrHistogram interval logs of round trip and compute here (the monitor does).
+    #[arg(long, value_name = "FILE")]
+    pub hlog: Option<PathBuf>,
 }
 
 impl RunArgs {
@@ -102,11 +113,24 @@ fn signal_name(s: i32) -> &'static str {
     }
 }
 
-fn spawn(exe: &Path, name: &'static str, args: &[String], report: PathBuf) -> Result<Role> {
+fn spawn(
+    exe: &Path,
+    name: &'static str,
+    args: &[String],
+    report: PathBuf,
+    stderr_to: Option<&Path>,
+) -> Result<Role> {
     let mut cmd = Command::new(exe);
     cmd.arg(name)
         .args(args)
         .arg(format!("--report={}", report.display()));
+    if let Some(p) = stderr_to {
+        // The live terminal view owns the screen: the other roles' messages go to a
+        // file that is printed after the run.
+        let f =
+            std::fs::File::create(p).map_err(|e| HiloError::Io(format!("{}: {e}", p.display())))?;
+        cmd.stderr(f);
+    }
     // SAFETY: prctl is async-signal-safe; it only asks the kernel to SIGTERM the child
     // if the launcher dies, so no role outlives a killed launcher.
     unsafe {
@@ -209,27 +233,73 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         v.extend(extra.iter().map(|s| s.to_string()));
         v
     };
-    if !args.headless {
-        eprintln!(
-            "hilo: the live terminal view is not built yet; showing status lines (as --headless)"
-        );
+    if args.no_monitor && (args.record.is_some() || args.hlog.is_some()) {
+        return Err(HiloError::Usage(
+            "--record and --hlog need the monitor (drop --no-monitor)".into(),
+        ));
     }
+    // Without --headless the monitor shows the live view on this terminal (it falls
+    // back to status lines itself when there is no TTY).
+    let tui = !args.headless && !args.no_monitor && std::io::stdout().is_terminal();
+    let log_of = |name: &str| dir.join(format!("{name}.log"));
+    // The monitor starts first and subscribes before the plant publishes anything, so
+    // a recording holds every cycle from 0.
+    let monitor = if args.no_monitor {
+        None
+    } else {
+        let ready = dir.join("monitor.ready");
+        let mut margs = base.clone();
+        margs.push(format!("--ready-file={}", ready.display()));
+        if args.headless {
+            margs.push("--headless".into());
+        } else {
+            margs.push("--stop-parent-on-quit".into());
+        }
+        if let Some(p) = &args.record {
+            margs.push(format!("--record={}", p.display()));
+        }
+        if let Some(p) = &args.hlog {
+            margs.push(format!("--hlog={}", p.display()));
+        }
+        let mut m = spawn(&exe, "monitor", &margs, dir.join("monitor.json"), None)?;
+        let until = Instant::now() + Duration::from_secs(15);
+        while !ready.exists() {
+            if let Ok(Some(s)) = m.child.try_wait() {
+                let _ = std::fs::remove_dir_all(&dir);
+                return Err(HiloError::Io(format!(
+                    "monitor {} before it was ready",
+                    describe(&s)
+                )));
+            }
+            if Instant::now() > until || signals::stop_requested() {
+                eprintln!("hilo: the monitor is slow to subscribe; starting the loop anyway");
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Some(m)
+    };
     let mut roles = Vec::new();
     roles.push(spawn(
         &exe,
         "plant",
         &with(if args.pin { &["--cpu=1"] } else { &[] }),
         dir.join("plant.json"),
+        tui.then(|| log_of("plant")).as_deref(),
     )?);
     roles.push(spawn(
         &exe,
         "controller",
-        &with(if args.pin { &["--cpu=0"] } else { &[] }),
+        &with(match (args.pin, args.no_subtask) {
+            (false, false) => &[],
+            (true, false) => &["--cpu=0"],
+            (false, true) => &["--no-subtask"],
+            (true, true) => &["--cpu=0", "--no-subtask"],
+        }),
         dir.join("controller.json"),
+        tui.then(|| log_of("controller")).as_deref(),
     )?);
-    if !args.no_monitor {
-        roles.push(spawn(&exe, "monitor", &base, dir.join("monitor.json"))?);
-    }
+    roles.extend(monitor);
     let t_start = Instant::now();
 
     // Supervise.
@@ -303,6 +373,13 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         .get(2)
         .and_then(|r| read_report(&r.report))
         .unwrap_or_default();
+    if tui {
+        for name in ["plant", "controller"] {
+            if let Ok(text) = std::fs::read_to_string(log_of(name)) {
+                eprint!("{text}");
+            }
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 
     let summary = RunSummary {
@@ -344,8 +421,30 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         final_q: plant.final_q,
         interrupted,
         failure: failure.clone(),
+        manipulability: shared::report::Manipulability {
+            mean: ctrl.manipulability_mean,
+            ..Default::default()
+        },
+        update_errors: ctrl.update_errors,
+        expectations: Vec::new(),
     };
+    let mut summary = summary;
+    let mut failure = failure;
+    if sc.controller.compare_without_subtask && !args.no_subtask && failure.is_none() {
+        match compare_without_subtask(args, &common.session) {
+            Ok(mean) => {
+                summary.manipulability.mean_with_subtask = Some(summary.manipulability.mean);
+                summary.manipulability.mean_without_subtask = Some(mean);
+            }
+            Err(e) => {
+                failure = Some(format!("the comparison run without the sub-task: {e}"));
+                summary.failure = failure.clone();
+            }
+        }
+    }
     print_summary(&summary);
+    // The scenario's [expect] table: each check printed with its measured value.
+    let failed_expectations = check_expectations(&sc, &mut summary);
     if let Some(p) = &args.summary {
         write_json(p, &summary)
             .map_err(|e| HiloError::Io(format!("{}: cannot write summary: {e}", p.display())))?;
@@ -354,7 +453,76 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         eprintln!("hilo: run failed: {f}");
         return Ok(1);
     }
+    if failed_expectations > 0 {
+        eprintln!("hilo: {failed_expectations} expectation(s) failed");
+        return Ok(EXIT_EXPECTATION_FAILED);
+    }
     Ok(0)
+}
+
+/// Exit code of a run that completed but missed one of its `[expect]` bounds.
+pub const EXIT_EXPECTATION_FAILED: i32 = 3;
+
+/// Evaluate the scenario's expectations against the summary; returns how many failed.
+fn check_expectations(sc: &shared::scenario::Scenario, summary: &mut RunSummary) -> usize {
+    if sc.expect.is_empty() {
+        return 0;
+    }
+    let value = serde_json::to_value(&*summary).unwrap_or_default();
+    let outcomes: Vec<_> = sc.expect.iter().map(|e| e.check(&value)).collect();
+    println!("  expectations:");
+    for o in &outcomes {
+        let measured = o
+            .measured
+            .map(|m| format!("{m:.6e}"))
+            .unwrap_or_else(|| "n/a".into());
+        let why = o
+            .error
+            .as_deref()
+            .map(|e| format!(" ({e})"))
+            .unwrap_or_default();
+        println!(
+            "    {} {}   measured {measured}{why}",
+            if o.pass { "PASS" } else { "FAIL" },
+            o.expectation
+        );
+    }
+    let failed = outcomes.iter().filter(|o| !o.pass).count();
+    summary.expectations = outcomes;
+    failed
+}
+
+/// The manipulability experiment's second run: the same scenario with Ψ = 0, in its
+/// own session; returns its mean manipulability.
+fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
+    // Not the run's own folder name pattern (hilo-<session>-<pid>): that one is removed
+    // by the run itself.
+    let dir = std::env::temp_dir().join(format!("hilo-compare-{session}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| HiloError::Io(format!("{}: {e}", dir.display())))?;
+    let path = dir.join("summary.json");
+    let second = RunArgs {
+        // Session names have at most 32 characters.
+        session: format!("{}-nosub", &session[..session.len().min(26)]),
+        no_subtask: true,
+        summary: Some(path.clone()),
+        record: None,
+        hlog: None,
+        ..args.clone()
+    };
+    eprintln!(
+        "hilo: comparison run with the sub-task off (Ψ = 0), session `{}`",
+        second.session
+    );
+    let code = run_inner(&second)?;
+    let s: Option<RunSummary> = read_report(&path);
+    let _ = std::fs::remove_dir_all(&dir);
+    match s {
+        Some(s) if code == 0 => Ok(s.manipulability.mean),
+        Some(s) => Err(HiloError::Io(
+            s.failure.unwrap_or_else(|| format!("exit code {code}")),
+        )),
+        None => Err(HiloError::Io("wrote no summary".into())),
+    }
 }
 
 fn print_summary(s: &RunSummary) {
@@ -396,4 +564,27 @@ fn print_summary(s: &RunSummary) {
         "  tracking (last {:.1} s): joint RMS {:.3e} rad, max {:.3e} rad; task RMS {:.3e} m, final {:.3e} m",
         s.tracking.window_s, s.tracking.rms_joint_rad, s.tracking.max_joint_rad, s.tracking.rms_task_m, s.tracking.final_task_m
     );
+    if !s.estimates.theta_hat_final.is_empty() {
+        println!(
+            "  estimates: mean ‖dΘ̂/dt‖ {:.3e} (first s) → {:.3e} (last s); ‖Θ̂ − Θ‖/‖Θ‖ {:.3} at the end",
+            s.estimates.theta_hat_dot_norm_first_s,
+            s.estimates.theta_hat_dot_norm_last_s,
+            s.estimates.rel_err_final
+        );
+    }
+    if let (Some(w), Some(w0)) = (
+        s.manipulability.mean_with_subtask,
+        s.manipulability.mean_without_subtask,
+    ) {
+        println!(
+            "  manipulability: mean {w:.3} with the sub-task, {w0:.3} without (×{:.2})",
+            w / w0
+        );
+    }
+    if s.update_errors > 0 {
+        println!(
+            "  controller refused {} state(s) (non-finite or singular); the plant's fallback covered them",
+            s.update_errors
+        );
+    }
 }
