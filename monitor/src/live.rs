@@ -228,6 +228,19 @@ impl Live {
     /// Take what is still queued, close the last interval and the recording.
     pub fn finish(mut self) -> Result<MonitorReport> {
         self.poll()?;
+        // After the final state, the last cycle's torque and telemetry may still be on
+        // their way: wait for them briefly (a dead controller costs this grace only).
+        let until = now_ns() + 300_000_000;
+        while self.model.finished && now_ns() < until {
+            let final_seq = self.model.state.map_or(0, |s| s.seq);
+            let caught_up =
+                |g: &crate::seq_gap::SeqGap| g.last().is_some_and(|l| l + 1 >= final_seq);
+            if caught_up(&self.model.telemetry) && caught_up(&self.model.torques) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+            self.poll()?;
+        }
         let now = now_ns();
         self.close_interval(now)?;
         let report = MonitorReport {

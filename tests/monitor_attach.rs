@@ -1,0 +1,103 @@
+//! Monitors attach and detach at any time, several at once, without disturbing the
+//! loop: one is killed mid-run, another joins late; every cycle is still answered,
+//! and the monitors still attached leave by themselves on the plant's final state.
+
+mod common;
+use common::*;
+use std::time::{Duration, Instant};
+
+#[test]
+fn monitors_come_and_go_without_disturbing_the_loop() {
+    let s = session("attach");
+    let dir = tmpdir("attach");
+    let sum = dir.join("summary.json");
+    let sum_s = sum.display().to_string();
+    let mut run_child = spawn(&[
+        "run",
+        "--lockstep",
+        "--headless",
+        "--wait",
+        "event",
+        "--duration",
+        "600",
+        "--session",
+        &s,
+        "--summary",
+        &sum_s,
+    ]);
+    let run_pgid = run_child.id();
+    std::thread::sleep(Duration::from_millis(400));
+    let reports: Vec<String> = (0..3)
+        .map(|i| dir.join(format!("mon{i}.json")).display().to_string())
+        .collect();
+    let mon = |r: &str| {
+        spawn(&[
+            "monitor",
+            "--session",
+            &s,
+            "--headless",
+            "--quiet",
+            "--report",
+            r,
+        ])
+    };
+    let mut killed = mon(&reports[0]);
+    let mut early = mon(&reports[1]);
+    std::thread::sleep(Duration::from_millis(400));
+    // Detach the hard way: SIGKILL, no clean-up.
+    kill_group(killed.id());
+    let _ = killed.wait();
+    std::thread::sleep(Duration::from_millis(200));
+    let mut late = mon(&reports[2]);
+    std::thread::sleep(Duration::from_millis(700));
+    // End the (long) lockstep run as Ctrl-C would: the plant still sends its final state.
+    unsafe { libc::kill(run_pgid as i32, libc::SIGINT) };
+
+    let start = Instant::now();
+    let status = loop {
+        if let Some(st) = run_child.try_wait().unwrap() {
+            break st;
+        }
+        if start.elapsed() > Duration::from_secs(120) {
+            for p in [run_pgid, early.id(), late.id()] {
+                kill_group(p);
+            }
+            panic!("run timed out");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let out = run_child.wait_with_output().unwrap();
+    assert!(status.success(), "{}", describe(&out));
+    // The attached monitors see the final state and leave by themselves.
+    for m in [&mut early, &mut late] {
+        let until = Instant::now() + Duration::from_secs(10);
+        loop {
+            if let Some(st) = m.try_wait().unwrap() {
+                assert!(st.success(), "monitor exit {st:?}");
+                break;
+            }
+            if Instant::now() > until {
+                kill_group(m.id());
+                panic!("a monitor did not exit after the run");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+    let sm = summary(&sum);
+    let cycles = sm["cycles"].as_u64().unwrap();
+    assert!(cycles > 1000, "{sm}");
+    assert_eq!(sm["interrupted"], true, "{sm}");
+    assert_eq!(sm["answered_cycles"], cycles, "every cycle answered: {sm}");
+    assert_eq!(sm["fallback_cycles"], 0, "{sm}");
+    assert_eq!(sm["deadline_misses"], 0, "{sm}");
+    for r in &reports[1..] {
+        let rep = summary(std::path::Path::new(r));
+        let got = rep["states_received"].as_u64().unwrap();
+        // Monitors may lose samples when they lag (never the loop): received + lost
+        // covers what they were attached for.
+        let lost = rep["lost_samples"].as_u64().unwrap();
+        assert!(got > 100 && got + lost <= cycles + 2, "{r}: {rep}");
+    }
+    remove_session_files(&s);
+    let _ = std::fs::remove_dir_all(&dir);
+}
