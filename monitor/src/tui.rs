@@ -102,8 +102,8 @@ pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<bool> {
 fn live_span(name: &str, l: Liveness) -> Span<'static> {
     let (text, color) = match l {
         Liveness::NotSeen => (format!("{name}: not seen"), Color::Yellow),
-        Liveness::Alive(a) => (format!("{name}: alive ({})", fmt_ns(a)), Color::Green),
-        Liveness::Stale(a) => (format!("{name}: STALE ({} ago)", fmt_ns(a)), Color::Red),
+        Liveness::Alive(a) => (format!("{name}: alive {}ms", a / 1_000_000), Color::Green),
+        Liveness::Stale(a) => (format!("{name}: STALE {:.1}s", a as f64 / 1e9), Color::Red),
         Liveness::Finished => (format!("{name}: finished"), Color::Cyan),
     };
     Span::styled(text, Style::default().fg(color))
@@ -172,11 +172,18 @@ fn status_spans(m: &Model, now: u64) -> Line<'static> {
     };
     Line::from(vec![
         live_span("plant", m.plant_liveness(now)),
-        Span::raw("  "),
+        Span::raw(" · "),
         live_span("controller", m.controller_liveness(now)),
-        Span::raw("  fallback: "),
-        Span::styled(fb.to_string(), fb_style),
-        Span::raw(format!("  misses {}  lost {}", m.misses(), m.lost())),
+        Span::raw(" · "),
+        Span::styled(
+            if fb == "normal" {
+                "no fallback".to_string()
+            } else {
+                fb.to_string()
+            },
+            fb_style,
+        ),
+        Span::raw(format!(" · misses {} · lost {}", m.misses(), m.lost())),
     ])
 }
 
@@ -203,7 +210,12 @@ fn param_table(m: &Model) -> Table<'static> {
                 Some(v) => (
                     format!("{v:>10.4}"),
                     if v != 0.0 {
-                        format!("{:>+8.2}%", (est - v) / v.abs() * 100.0)
+                        let pct = (est - v) / v.abs() * 100.0;
+                        if pct.abs() < 1e4 {
+                            format!("{pct:>+8.2}%")
+                        } else {
+                            format!("{:>+8.1e}x", pct / 100.0)
+                        }
                     } else {
                         format!("{:>+9.2e}", est - v)
                     },
@@ -497,7 +509,7 @@ mod tests {
             "-0.7500",
             "-10.00%",
             "+10.00%",
-            "plant: alive (3.00ms)",
+            "plant: alive 3ms",
             "controller: not seen",
             "round trip",
             "42.02µs",
@@ -524,7 +536,7 @@ mod tests {
         let mut term = Terminal::new(TestBackend::new(80, 24)).unwrap();
         term.draw(|f| render(f, &m, now)).unwrap();
         let s = text(&term);
-        assert!(s.contains("plant: STALE (2.00s ago)"), "{s}");
+        assert!(s.contains("plant: STALE 2.0s"), "{s}");
         assert!(s.contains("pause / resume"), "{s}");
     }
 }
