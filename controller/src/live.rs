@@ -32,11 +32,58 @@ pub struct LiveArgs {
     /// run of the manipulability experiment.
     #[arg(long)]
     pub no_subtask: bool,
+    /// Start the estimates from the last Θ̂ published in this session (a restarted
+    /// adaptive controller resumes instead of re-learning).
+    #[arg(long)]
+    pub resume: bool,
+    /// When the plant dies or goes silent, keep waiting for a new plant instead of exiting.
+    #[arg(long)]
+    pub wait_for_plant: bool,
+}
+
+/// No state for this long (after the first) makes the controller look for the plant.
+const PLANT_SILENT_NS: u64 = 2_000_000_000;
+
+/// Θ̂ the plant latched from the last controller's telemetry, if any.
+fn last_published_estimate(session: &str) -> Result<Option<Vec<f64>>> {
+    let sess = Session::join(session, "controller-resume")?;
+    let sub = session::subscriber(
+        &sess.estimate()?,
+        &session::service_name(session, "estimate"),
+        1,
+    )?;
+    let until = now_ns() + 500_000_000;
+    while now_ns() < until {
+        if let Ok(Some(t)) = sub.receive() {
+            let n = (t.n_theta as usize).min(t.theta_hat.len());
+            return Ok((n > 0).then(|| t.theta_hat[..n].to_vec()));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(None)
 }
 
 pub fn run(args: &LiveArgs) -> Result<()> {
-    let sc = args.common.load_scenario()?;
+    let mut sc = args.common.load_scenario()?;
     signals::install();
+    if args.resume {
+        match (last_published_estimate(&args.common.session)?, sc.controller.adaptation.as_mut()) {
+            (Some(th), Some(ad)) if th.len() == shared::model::AnyRobot::from_params(&sc.robot).n_params() => {
+                eprintln!("controller: resuming from the last published estimate ({} parameters)", th.len());
+                ad.theta_hat0 = shared::scenario::ThetaHat0::Values(th);
+            }
+            (Some(th), Some(_)) => eprintln!(
+                "controller: --resume: the published estimate has {} parameters, this robot {}; starting from the scenario's",
+                th.len(),
+                shared::model::AnyRobot::from_params(&sc.robot).n_params()
+            ),
+            (None, Some(_)) => eprintln!(
+                "controller: --resume: no estimate published in session `{}`; starting from the scenario's",
+                args.common.session
+            ),
+            (_, None) => eprintln!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind.as_str()),
+        }
+    }
     let opts = BuildOptions {
         subtask: !args.no_subtask,
     };
@@ -99,8 +146,18 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
 }
 
 /// Wait for the newest state sample, or `None` when asked to stop.
-fn next_state(ports: &Ports) -> Result<Option<StateMsg>> {
+/// What waiting for the plant produced.
+enum Next {
+    State(StateMsg),
+    /// SIGINT/SIGTERM.
+    Stop,
+    /// No state for `PLANT_SILENT_NS` and no live plant node in the session.
+    PlantGone,
+}
+
+fn next_state(ports: &Ports, sess: &Session, last_rx: u64) -> Result<Next> {
     let mut spins: u32 = 0;
+    let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
     loop {
         let mut newest: Option<StateMsg> = None;
         // Drain: if we fell behind, answer the newest state, not a stale one.
@@ -111,22 +168,30 @@ fn next_state(ports: &Ports) -> Result<Option<StateMsg>> {
         {
             newest = Some(*s);
         }
-        if newest.is_some() {
-            return Ok(newest);
+        if let Some(st) = newest {
+            return Ok(Next::State(st));
         }
-        match &ports.state_listen {
+        let check_now = match &ports.state_listen {
             Some(l) => {
                 let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
-                if signals::stop_requested() {
-                    return Ok(None);
-                }
+                true
             }
             None => {
                 std::hint::spin_loop();
                 spins = spins.wrapping_add(1);
-                // Check the stop flag now and then (an atomic load: cheap, no syscall).
-                if spins.is_multiple_of(1024) && signals::stop_requested() {
-                    return Ok(None);
+                // Check the flags now and then (an atomic load: cheap, no syscall).
+                spins.is_multiple_of(1024)
+            }
+        };
+        if check_now {
+            if signals::stop_requested() {
+                return Ok(Next::Stop);
+            }
+            // Peer death: iceoryx2 tells nobody, so look. Only once a plant was seen.
+            if last_rx != 0 && now_ns() >= next_check {
+                next_check = now_ns() + PLANT_SILENT_NS;
+                if !session::role_alive(&sess.cfg, "plant") {
+                    return Ok(Next::PlantGone);
                 }
             }
         }
@@ -171,8 +236,26 @@ where
     let mut update_errors: u64 = 0;
     let mut means = RunMeans::new(sc.run.rate_hz);
 
-    while let Some(s) = next_state(&ports)? {
+    let mut last_rx: u64 = 0;
+    let mut exit_error: Option<HiloError> = None;
+    loop {
+        let s = match next_state(&ports, &sess, last_rx)? {
+            Next::State(s) => s,
+            Next::Stop => break,
+            Next::PlantGone if args.wait_for_plant => {
+                eprintln!("controller: the plant is gone (no state for {} s, no live plant node); waiting for a new one", PLANT_SILENT_NS / 1_000_000_000);
+                last_rx = 0;
+                last = None;
+                continue;
+            }
+            Next::PlantGone => {
+                eprintln!("controller: the plant is gone (no state for {} s, no live plant node); exiting", PLANT_SILENT_NS / 1_000_000_000);
+                exit_error = Some(HiloError::Io("the plant died".into()));
+                break;
+            }
+        };
         let t_recv = now_ns();
+        last_rx = t_recv;
         if s.flags & flags::FINAL != 0 {
             if args.stay {
                 last = None;
@@ -309,7 +392,10 @@ where
         write_json(path, &report)
             .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;
     }
-    Ok(())
+    match exit_error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 fn fill_telemetry<R, L, const TD: usize, const NP: usize>(

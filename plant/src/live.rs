@@ -3,12 +3,14 @@
 
 use std::time::Duration;
 
+use iceoryx2::port::update_connections::UpdateConnections;
 use shared::args::{CommonArgs, WaitMode};
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
 use shared::messages::{
-    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg, MAX_PARAMS,
+    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
+    MAX_PARAMS,
 };
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
@@ -74,6 +76,10 @@ struct Ports {
     stats: Pub<StatsMsg>,
     state_notify: Notif,
     torque_listen: Option<Listen>,
+    /// The controller's telemetry (newest only) and its latched re-publication: the
+    /// plant outlives controllers, so a restarted one can `--resume` from it.
+    telemetry: Sub<TelemetryMsg>,
+    estimate: Pub<TelemetryMsg>,
 }
 
 fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
@@ -90,6 +96,8 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
         torque: session::subscriber(&torque_svc, &n("torque"), 8)?,
         info: session::publisher(&info_svc, &n("plant_info"))?,
         stats: session::publisher(&stats_svc, &n("stats"))?,
+        telemetry: session::subscriber(&sess.telemetry()?, &n("telemetry"), 1)?,
+        estimate: session::publisher(&sess.estimate()?, &n("estimate"))?,
         state_notify: state_ev
             .notifier_builder()
             .create()
@@ -317,6 +325,9 @@ where
                 session::send(&ports.state, state)?;
                 let _ = ports.state_notify.notify();
                 last_send = state.t_pub_ns;
+                // A (re)starting controller or monitor gets the latched samples.
+                let _ = ports.estimate.update_connections();
+                let _ = ports.info.update_connections();
             }
             match &ports.torque_listen {
                 Some(l) => {
@@ -389,6 +400,21 @@ where
         tau_prev = tau.into();
         c.cycles += 1;
         seq += 1;
+
+        // Every 10 cycles: latch the newest estimate for a controller that restarts.
+        if seq % 10 == 0 {
+            let mut newest = None;
+            while let Ok(Some(t)) = ports.telemetry.receive() {
+                newest = Some(*t);
+            }
+            if let Some(t) = newest.filter(|t| t.n_theta > 0) {
+                let _ = session::send(&ports.estimate, t);
+            }
+            // History reaches a new subscriber only when the publisher updates its
+            // connections: do it here so late joiners get the latched samples.
+            let _ = ports.estimate.update_connections();
+            let _ = ports.info.update_connections();
+        }
 
         // Once a second: cumulative figures for the monitor.
         let now = now_ns();

@@ -93,6 +93,26 @@ pub fn cleanup_dead_nodes(cfg: &Config) -> CleanupReport {
     report
 }
 
+/// True if a live node of `role` (`plant`, `controller`, …) is in the session.
+pub fn role_alive(cfg: &Config, role: &str) -> bool {
+    use iceoryx2::node::NodeView;
+    let want = format!("hilo-{role}");
+    let mut found = false;
+    let _ = Node::<Svc>::list(cfg, |state| {
+        if let NodeState::Alive(v) = &state {
+            if v.details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == want)
+            {
+                found = true;
+                return CallbackProgression::Stop;
+            }
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
 /// One process's membership in a session: its node and the service factories.
 pub struct Session {
     pub name: String,
@@ -219,12 +239,18 @@ impl Session {
     pub fn torque(&self) -> Result<PubSub<TorqueMsg>> {
         self.pubsub("torque", 0)
     }
+    /// History 1: a restarted controller (`--resume`) and late monitors get the last Θ̂.
     pub fn telemetry(&self) -> Result<PubSub<TelemetryMsg>> {
-        self.pubsub("telemetry", 0)
+        self.pubsub("telemetry", 1)
     }
     /// Latched: history 1, so a late joiner gets the plant's description.
     pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
         self.pubsub("plant_info", 1)
+    }
+    /// Latched (history 1), published by the plant: the last Θ̂ a controller sent,
+    /// kept while controllers come and go (`controller --resume`).
+    pub fn estimate(&self) -> Result<PubSub<TelemetryMsg>> {
+        self.pubsub("estimate", 1)
     }
     pub fn stats(&self) -> Result<PubSub<StatsMsg>> {
         self.pubsub("stats", 0)
