@@ -67,7 +67,13 @@ fn monitors_come_and_go_without_disturbing_the_loop() {
         std::thread::sleep(Duration::from_millis(20));
     };
     let out = run_child.wait_with_output().unwrap();
-    assert!(status.success(), "{}", describe(&out));
+    // Exit 3: the scenario's [expect] table counts the planned cycles, which an
+    // interrupted run does not reach; any other failure is one.
+    assert!(
+        status.success() || status.code() == Some(3),
+        "{}",
+        describe(&out)
+    );
     // The attached monitors see the final state and leave by themselves.
     for m in [&mut early, &mut late] {
         let until = Instant::now() + Duration::from_secs(10);
