@@ -11,7 +11,7 @@ use monitor::hdrhistogram::serialization::interval_log::{IntervalLogIterator, Lo
 use monitor::hdrhistogram::serialization::Deserializer;
 use monitor::hdrhistogram::Histogram;
 
-const CYCLES: u64 = 1500;
+const CYCLES: u64 = 3000;
 
 #[test]
 fn lockstep_recording_is_lossless_and_exports_exactly() {
@@ -33,7 +33,7 @@ fn lockstep_recording_is_lossless_and_exports_exactly() {
             "--wait",
             "event",
             "--duration",
-            "1.5",
+            "3",
             "--session",
             &s,
             "--summary",
