@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shared::args::WaitMode;
 use shared::histogram::Summary;
-use shared::report::{ControllerReport, MonitorReport, PlantReport};
+use shared::report::{ControllerReport, MonitorReport};
 
 use super::gap::GapCounter;
 
@@ -68,6 +68,8 @@ pub struct CellSpec {
     pub seconds: f64,
     /// Lockstep: cycles to run.
     pub cycles: u64,
+    /// The long soak cell (its own id).
+    pub soak: bool,
 }
 
 impl CellSpec {
@@ -77,12 +79,13 @@ impl CellSpec {
             Mode::Paced(hz) => format!("paced{hz}"),
         };
         format!(
-            "{}-{}-{}-mon{}-{}",
+            "{}-{}-{}-mon{}-{}{}",
             self.wait.as_str(),
             mode,
             self.controller.name,
             self.monitors,
-            if self.rt { "rt" } else { "nort" }
+            if self.rt { "rt" } else { "nort" },
+            if self.soak { "-soak" } else { "" }
         )
     }
     /// Expected wall time (for the ETA and the timeout), s.
@@ -126,6 +129,10 @@ pub struct CellResult {
     pub cycles_per_s: f64,
     pub deadline_misses: u64,
     pub fallback_cycles: u64,
+    /// Torques the plant refused (NaN/Inf or over the limit): the controller diverged.
+    pub rejected_torques: u64,
+    /// The plant was stopped before its last cycle (timeout or signal): partial figures.
+    pub interrupted: bool,
     /// Plant wake-ups ≥ 10 ms late (paced cells).
     pub stalls: u64,
     /// Gap detector (one thread per CPU): wake-ups ≥ 10 ms late during the cell.
@@ -292,6 +299,27 @@ impl Proc {
     }
 }
 
+/// The plant report's figures the bench uses. Read leniently: a diverged simulation
+/// writes NaN positions as `null`, which the full `PlantReport` refuses.
+#[derive(Deserialize, Default)]
+#[serde(default)]
+struct PlantFigures {
+    cycles: u64,
+    deadline_misses: u64,
+    fallback_cycles: u64,
+    rejected_torques: u64,
+    stalls: u64,
+    wall_s: f64,
+    loop_s: f64,
+    round_trip_ns: Summary,
+    transport_out_ns: Summary,
+    compute_ns: Summary,
+    transport_back_ns: Summary,
+    wake_latency_ns: Summary,
+    period_jitter_ns: Summary,
+    interrupted: bool,
+}
+
 fn read_json<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
     serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()
 }
@@ -410,7 +438,8 @@ pub fn run_cell(
         }
     }
     let main = procs.len() - 1;
-    let timeout = Duration::from_secs_f64(spec.expected_s() * 3.0 + 20.0);
+    // On timeout the plant is sent SIGTERM and still writes its (partial) report.
+    let timeout = Duration::from_secs_f64(spec.expected_s() * 3.0 + 8.0);
     let failure = match start_err {
         Some(e) => {
             supervise(&mut procs, main, Duration::ZERO, Duration::ZERO);
@@ -430,7 +459,7 @@ pub fn run_cell(
         let _ = shared::session::cleanup_dead_nodes(&cfg);
     }
 
-    let p: Option<PlantReport> = read_json(&tmp.join("plant.json"));
+    let p: Option<PlantFigures> = read_json(&tmp.join("plant.json"));
     let c: Option<ControllerReport> = read_json(&tmp.join("controller.json"));
     for m in 0..spec.monitors {
         if let Some(r) = read_json::<MonitorReport>(&tmp.join(format!("monitor{m}.json"))) {
@@ -449,6 +478,8 @@ pub fn run_cell(
             };
             result.deadline_misses = p.deadline_misses;
             result.fallback_cycles = p.fallback_cycles;
+            result.rejected_torques = p.rejected_torques;
+            result.interrupted = p.interrupted;
             result.stalls = p.stalls;
             result.round_trip_ns = p.round_trip_ns;
             result.transport_out_ns = p.transport_out_ns;

@@ -267,6 +267,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             rt,
             seconds,
             cycles,
+            soak: false,
         })
     };
     let secs = a.cell_seconds;
@@ -327,14 +328,17 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
         }
     }
     if a.soak > 0.0 {
-        items.push(cell(
+        if let Item::Cell(mut c) = cell(
             WaitMode::Spin,
             Mode::Paced(10_000),
             &ctrls[0],
             0,
             rts.contains(&true),
             a.soak,
-        ));
+        ) {
+            c.soak = true;
+            items.push(Item::Cell(c));
+        }
     }
     Ok(items)
 }
@@ -498,7 +502,7 @@ fn run_baseline(
     }
     if !procs.is_empty() {
         let main = procs.len() - 1;
-        let timeout = Duration::from_secs_f64(b.expected_s() * 4.0 + 20.0);
+        let timeout = Duration::from_secs_f64(b.expected_s() * 4.0 + 8.0);
         let f = if failure.is_some() {
             matrix::supervise(&mut procs, main, Duration::ZERO, Duration::ZERO)
         } else {
@@ -663,7 +667,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
     rep.compute_p999_ns_max = rep.ratios.compute_p999_ns_max;
     rep.compute_p999_ns_by_controller = report::compute_by_controller(&rep.cells);
     rep.monitor_effect = report::monitor_effect(&rep.cells);
-    rep.targets = report::targets(&rep.ratios, &rep.cells, rep.soak.as_deref());
+    rep.targets = report::targets(&rep.ratios, &rep.cells, rep.soak.as_deref(), &reference);
     rep.meta = meta;
 
     let json = serde_json::to_string_pretty(&rep).map_err(|e| e.to_string())? + "\n";

@@ -284,7 +284,12 @@ fn target(name: &str, want: &str, value: Option<f64>, limit: f64, note: String) 
 }
 
 /// The targets of issue 8, evaluated (reported, never asserted).
-pub fn targets(r: &Ratios, cells: &[CellResult], soak: Option<&str>) -> Vec<Target> {
+pub fn targets(
+    r: &Ratios,
+    cells: &[CellResult],
+    soak: Option<&str>,
+    reference: &str,
+) -> Vec<Target> {
     let mut t = vec![
         target(
             "loop_vs_iceoryx2_p50",
@@ -359,17 +364,36 @@ pub fn targets(r: &Ratios, cells: &[CellResult], soak: Option<&str>) -> Vec<Targ
             note: "not run (--soak 0 or --quick)".into(),
         },
     });
+    // "The loop": the reference lockstep spin cell's pair; the others are in the table.
     let eff = monitor_effect(cells);
-    let worst = eff
+    let ref_id = ref_cells(cells, reference)
+        .lockstep_spin
+        .map(|c| c.id.clone());
+    let main = eff
         .iter()
-        .map(|e| e.change)
-        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+        .find(|e| Some(&e.group) == ref_id.as_ref())
+        .or_else(|| eff.first());
+    let worst_rt = eff
+        .iter()
+        .filter(|e| e.group.ends_with("-rt"))
+        .max_by(|a, b| a.change.total_cmp(&b.change));
     t.push(Target {
         name: "monitors16_round_trip_p99_change".into(),
         want: "< +10 %".into(),
-        value: worst,
-        met: worst.map(|w| w < 0.10),
-        note: format!("worst of {} cell pair(s) with 0 and 16 monitors", eff.len()),
+        value: main.map(|e| e.change),
+        met: main.map(|e| e.change < 0.10),
+        note: match (main, worst_rt) {
+            (Some(m), Some(w)) => format!(
+                "{}: p99 {} → {}; worst pinned pair {} {:+.0} %; {} pair(s) in the table below",
+                m.group,
+                fmt_ns(m.p99_mon0_ns),
+                fmt_ns(m.p99_mon16_ns),
+                w.group,
+                w.change * 100.0,
+                eff.len()
+            ),
+            _ => format!("{} pair(s) with 0 and 16 monitors", eff.len()),
+        },
     });
     t
 }
@@ -514,15 +538,20 @@ pub fn markdown(r: &BenchReport) -> String {
             pcts(&c.transport_back_ns),
             pcts(&c.wake_latency_ns),
             pcts(&c.period_jitter_ns),
-            c.deadline_misses,
+            if c.rejected_torques > 0 {
+                format!("{} ({} τ rejected)", c.deadline_misses, c.rejected_torques)
+            } else {
+                c.deadline_misses.to_string()
+            },
             c.gaps.gaps,
             c.stalls,
             fmt_ns(c.steal_ns),
             c.monitor_lost_samples,
             c.load1,
-            match &c.failure {
-                Some(e) => format!(" FAILED: {e}"),
-                None => String::new(),
+            match (&c.failure, c.interrupted) {
+                (Some(e), true) => format!(" FAILED: {e}; partial figures"),
+                (Some(e), false) => format!(" FAILED: {e}"),
+                (None, _) => String::new(),
             }
         );
     }
@@ -675,7 +704,7 @@ mod tests {
             c
         }];
         let r = compute_ratios(&cells, &baselines(), "fl-pd");
-        let t = targets(&r, &cells, None);
+        let t = targets(&r, &cells, None, "fl-pd");
         let get = |n: &str| t.iter().find(|x| x.name == n).unwrap();
         assert_eq!(get("loop_vs_iceoryx2_p50").met, Some(true)); // 1.25
         assert_eq!(get("loop_vs_uds_p50").met, Some(true)); // 0.025
@@ -702,14 +731,14 @@ mod tests {
         };
         assert_eq!(explainable_misses(&c), 1001);
         let r = Ratios::default();
-        let t = targets(&r, std::slice::from_ref(&c), Some("soak"));
+        let t = targets(&r, std::slice::from_ref(&c), Some("soak"), "fl-pd");
         let s = t
             .iter()
             .find(|x| x.name == "paced_10k_spin_soak_unexplained_misses")
             .unwrap();
         assert_eq!((s.value, s.met), (Some(0.0), Some(true)));
         c.gaps = GapCounter::default();
-        let t = targets(&r, &[c], Some("soak"));
+        let t = targets(&r, &[c], Some("soak"), "fl-pd");
         let s = t
             .iter()
             .find(|x| x.name == "paced_10k_spin_soak_unexplained_misses")
@@ -730,7 +759,7 @@ mod tests {
         let bl = baselines();
         let ratios = compute_ratios(&cells, &bl, "fl-pd");
         let rep = BenchReport {
-            targets: targets(&ratios, &cells, None),
+            targets: targets(&ratios, &cells, None, "fl-pd"),
             ratios,
             baselines: bl,
             cells,
