@@ -49,9 +49,21 @@ fn updates(c: &mut Criterion) {
     for (file, label, subtask) in [
         ("fl-pd", "update/fl-pd (planar4)", true),
         ("adaptive-joint", "update/adaptive-joint (planar4)", true),
-        ("adaptive-task-type1", "update/adaptive-task, Ψ eq. 4 (planar4)", true),
-        ("manipulability", "update/adaptive-task, Ψ = k∇w (planar4)", true),
-        ("manipulability", "update/adaptive-task, Ψ = 0 (planar4)", false),
+        (
+            "adaptive-task-type1",
+            "update/adaptive-task, Ψ eq. 4 (planar4)",
+            true,
+        ),
+        (
+            "manipulability",
+            "update/adaptive-task, Ψ = k∇w (planar4)",
+            true,
+        ),
+        (
+            "manipulability",
+            "update/adaptive-task, Ψ = 0 (planar4)",
+            false,
+        ),
         ("impedance", "update/impedance (planar4)", true),
         ("quanser-fl-pd", "update/fl-pd (quanser4)", true),
         ("quanser-adaptive", "update/adaptive-joint (quanser4)", true),
