@@ -243,7 +243,8 @@ mod tests {
     #[test]
     fn manipulability_subtask_increases_w() {
         let m = arm();
-        let mut q = Vec4::new(0.1, 0.02, 0.02, 0.02); // nearly stretched: w small
+        // A folded (zig-zag) configuration: w = 2.05 where ≈ 5 is reachable for this tip.
+        let mut q = Vec4::new(1.524, -0.919, 1.003, -0.725);
         let sub = SubTaskLaw::Manipulability { gain: 1.0 };
         let w0 = manipulability(&m.jacobian(&q));
         let mut w_prev = w0;
@@ -251,7 +252,7 @@ mod tests {
             let j = m.jacobian(&q);
             let p = pseudo_inverse(&j, &Jac::zeros()).unwrap();
             let (psi, _) = sub.eval(&q, &Vec4::zeros(), &j, &Jac::zeros());
-            q += p.n * psi * 0.01;
+            q += p.n * psi * 0.02;
             let w = manipulability(&m.jacobian(&q));
             assert!(
                 w > w_prev - 1e-12,
