@@ -402,6 +402,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         rejected_torques: plant.rejected_torques,
         stale_torques: plant.stale_torques,
         duplicate_torques: plant.duplicate_torques,
+        repeated_torques: plant.repeated_torques,
         lost_samples: mon.lost_samples,
         stalls: plant.stalls,
         steal_ns: plant.steal_ns,
@@ -444,7 +445,12 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     }
     print_summary(&summary);
     // The scenario's [expect] table: each check printed with its measured value.
-    let failed_expectations = check_expectations(&sc, &mut summary);
+    // The Ψ = 0 comparison run of the manipulability experiment is judged by its parent.
+    let failed_expectations = if args.no_subtask {
+        0
+    } else {
+        check_expectations(&sc, &mut summary)
+    };
     if let Some(p) = &args.summary {
         write_json(p, &summary)
             .map_err(|e| HiloError::Io(format!("{}: cannot write summary: {e}", p.display())))?;
@@ -466,6 +472,11 @@ pub const EXIT_EXPECTATION_FAILED: i32 = 3;
 /// Evaluate the scenario's expectations against the summary; returns how many failed.
 fn check_expectations(sc: &shared::scenario::Scenario, summary: &mut RunSummary) -> usize {
     if sc.expect.is_empty() {
+        return 0;
+    }
+    if summary.interrupted {
+        // A stopped run did not do what the scenario describes: nothing to judge.
+        println!("  expectations: not checked (the run was interrupted)");
         return 0;
     }
     let value = serde_json::to_value(&*summary).unwrap_or_default();

@@ -29,6 +29,8 @@ const STALL_NS: u64 = 10_000_000;
 const SILENT_NS: u64 = 1_000_000_000;
 /// While waiting for a first (or a restarted) controller, re-send the state this often.
 const RESEND_NS: u64 = 20_000_000;
+/// In lockstep, after the handshake: re-send only after this long without an answer.
+const RESEND_LOCKSTEP_NS: u64 = 200_000_000;
 
 /// Options of the live plant beyond the common ones.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -134,6 +136,8 @@ struct Counters {
     rejected: u64,
     stale: u64,
     duplicate: u64,
+    /// Identical re-answers to a re-sent state (benign).
+    repeats: u64,
     stalls: u64,
 }
 
@@ -214,6 +218,8 @@ where
     state.run_id = run_id;
     let mut seq: u64 = 0;
     let mut waiting_logged = false;
+    // (seq, controller, τ) of the last accepted answer: recognises benign repeats.
+    let mut accepted: Option<(u64, u64, [f64; 4])> = None;
     let mut controller_silent = false;
     let mut last_answer_ns = now_ns();
     let mut in_fallback_logged = false;
@@ -274,6 +280,16 @@ where
             while let Ok(Some(sample)) = ports.torque.receive() {
                 let a = now_ns();
                 let t = *sample;
+                // A controller answers a re-sent state again from its cache: the same
+                // torque from the same controller is a benign repeat, not a second answer.
+                if t.run_id == run_id
+                    && accepted.is_some_and(|(aseq, actl, atau)| {
+                        aseq == t.seq && actl == t.controller_id && atau == t.tau
+                    })
+                {
+                    c.repeats += 1;
+                    continue;
+                }
                 if t.run_id != run_id || t.seq < seq {
                     // Extra answers to the handshake state (re-sent while the controller
                     // attached) are expected; anything else is a late or foreign torque.
@@ -286,6 +302,7 @@ where
                     c.duplicate += 1;
                     continue;
                 }
+                accepted = Some((t.seq, t.controller_id, t.tau));
                 // The answer to this cycle: measure every stage of its round trip.
                 prev_rtt = a.saturating_sub(t.t_state_pub_ns);
                 h.round_trip.record(prev_rtt);
@@ -312,7 +329,14 @@ where
                 interrupted = true;
                 break 'cycles;
             }
-            if due == u64::MAX && now - last_send > RESEND_NS {
+            // Mid-run (lockstep) the controller is normally just busy: re-offer the
+            // state only after a long silence (a restarted controller needs one).
+            let resend_after = if seq == 0 {
+                RESEND_NS
+            } else {
+                RESEND_LOCKSTEP_NS
+            };
+            if due == u64::MAX && now - last_send > resend_after {
                 // No controller (yet, or any more): say so once, keep offering the state.
                 if !waiting_logged && now - state.t_pub_ns > 1_000_000_000 {
                     eprintln!(
@@ -402,7 +426,7 @@ where
         seq += 1;
 
         // Every 10 cycles: latch the newest estimate for a controller that restarts.
-        if seq % 10 == 0 {
+        if seq.is_multiple_of(10) {
             let mut newest = None;
             while let Ok(Some(t)) = ports.telemetry.receive() {
                 newest = Some(*t);
@@ -456,6 +480,7 @@ where
         rejected_torques: c.rejected,
         stale_torques: c.stale,
         duplicate_torques: c.duplicate,
+        repeated_torques: c.repeats,
         stalls: c.stalls,
         steal_ns: steal_ns().unwrap_or(0).saturating_sub(steal0),
         t_sim: seq as f64 * dt,

@@ -22,6 +22,9 @@ pub struct PlantReport {
     pub stale_torques: u64,
     /// Torques for the current seq that arrived after one was already taken.
     pub duplicate_torques: u64,
+    /// Identical re-answers to a state the plant re-sent while waiting (benign).
+    #[serde(default)]
+    pub repeated_torques: u64,
     /// Plant wake-ups ≥ 10 ms late: the VM took the vCPU away (or worse).
     pub stalls: u64,
     /// Steal time of the whole machine during the run (from /proc/stat), ns.
@@ -130,6 +133,9 @@ pub struct RunSummary {
     pub rejected_torques: u64,
     pub stale_torques: u64,
     pub duplicate_torques: u64,
+    /// Identical re-answers to re-sent states (benign; see `PlantReport`).
+    #[serde(default)]
+    pub repeated_torques: u64,
     pub lost_samples: u64,
     pub stalls: u64,
     pub steal_ns: u64,
