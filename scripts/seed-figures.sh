@@ -22,7 +22,8 @@ else
     trap 'rm -rf "$RUNS"' EXIT
 fi
 
-record() { # name [extra hilo run options...]
+N=0
+record() { # scenario output-name [extra hilo run options...]
     local name=$1 out=$2
     shift 2
     local scen=scenarios/$name.toml
@@ -32,7 +33,8 @@ record() { # name [extra hilo run options...]
     fi
     echo "seed-figures: running $scen -> $out.mcap $*"
     # A scenario's [expect] miss (exit 3) still leaves a recording worth plotting.
-    "$HILO" run "$scen" --lockstep --headless --session "fig-$out-$$" \
+    N=$((N + 1))
+    "$HILO" run "$scen" --lockstep --headless --session "fig$$-$N" \
         --record "$RUNS/$out.mcap" "$@" > "$RUNS/$out.txt" 2>&1 \
         || echo "seed-figures: $name exited with $? (see $RUNS/$out.txt)"
 }
@@ -45,3 +47,5 @@ record manipulability manipulability-nosubtask --no-subtask
 
 mkdir -p docs/figures
 "$HILO" monitor seed-figures --runs "$RUNS" --out docs/figures
+# iceoryx2 leaves one small management file per session prefix (by design).
+rm -f /dev/shm/hilo_fig$$-*
