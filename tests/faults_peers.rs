@@ -51,6 +51,7 @@ fn a_controller_reports_its_plant_dead_and_exits() {
     let s = session("plantdeath");
     let mut plant = role(&["plant", "--session", &s, "--duration", "60"]);
     let mut ctl = role(&["controller", "--session", &s]);
+    let mut mon = role(&["monitor", "--session", &s, "--headless", "--quiet"]);
     std::thread::sleep(Duration::from_millis(800));
     assert!(ctl.try_wait().unwrap().is_none(), "controller running");
     kill(&mut plant, libc::SIGKILL);
@@ -66,6 +67,17 @@ fn a_controller_reports_its_plant_dead_and_exits() {
         "a dead plant ends the controller with an error: {err}"
     );
     assert!(err.contains("the plant is gone"), "{err}");
+    // The monitor says so too.
+    let st = wait_exit(&mut mon, Duration::from_secs(15));
+    if st.is_none() {
+        kill(&mut mon, libc::SIGKILL);
+    }
+    let err = stderr_of(&mut mon);
+    assert!(
+        st.is_some_and(|s| !s.success()),
+        "monitor must notice: {err}"
+    );
+    assert!(err.contains("monitor: the plant is gone"), "{err}");
     remove_session_files(&s);
 }
 

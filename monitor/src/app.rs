@@ -25,6 +25,9 @@ pub struct MonitorArgs {
     /// Print no status lines (only the final summary).
     #[arg(long)]
     pub quiet: bool,
+    /// When the plant dies or goes silent, keep waiting for a new one instead of exiting.
+    #[arg(long)]
+    pub wait_for_plant: bool,
     /// Status lines instead of the live terminal view (also the case without a TTY).
     #[arg(long)]
     pub headless: bool,

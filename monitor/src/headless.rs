@@ -14,12 +14,18 @@ use crate::model::{Liveness, Model};
 pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<()> {
     let interval_ns = (args.interval * 1e9) as u64;
     let mut next_line = now_ns() + interval_ns;
+    let cfg = shared::session::session_config(&args.common.session)?;
+    let mut peers = PeerWatch::default();
     while !signals::stop_requested() {
         live.poll()?;
         if live.model.finished && !args.stay {
             break;
         }
         let now = now_ns();
+        if peers.plant_gone(&live.model, now, &cfg) && !(args.wait_for_plant || args.stay) {
+            return Err(shared::HiloError::Io("the plant died".into()));
+        }
+        peers.controller_silence(&live.model, now);
         if now >= next_line {
             next_line = now + interval_ns;
             if !args.quiet {
@@ -29,6 +35,53 @@ pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<()> {
         std::thread::sleep(live.poll_period());
     }
     Ok(())
+}
+
+/// Silence this long from a peer that spoke before means it is gone or stuck.
+const SILENT_NS: u64 = 2_000_000_000;
+
+/// Notices dead peers (iceoryx2 tells nobody: silence and the node list do) and says
+/// so once per episode.
+#[derive(Default)]
+struct PeerWatch {
+    plant_reported: bool,
+    controller_reported: bool,
+}
+
+impl PeerWatch {
+    /// True (once per episode) when the plant has been silent and its node is gone.
+    fn plant_gone(&mut self, m: &Model, now: u64, cfg: &iceoryx2::config::Config) -> bool {
+        let silent =
+            m.last_state_rx != 0 && !m.finished && now.saturating_sub(m.last_state_rx) > SILENT_NS;
+        if !silent {
+            self.plant_reported = false;
+            return false;
+        }
+        if self.plant_reported || shared::session::role_alive(cfg, "plant") {
+            return false;
+        }
+        self.plant_reported = true;
+        eprintln!(
+            "monitor: the plant is gone (no state for {} s, no live plant node)",
+            SILENT_NS / 1_000_000_000
+        );
+        true
+    }
+
+    fn controller_silence(&mut self, m: &Model, now: u64) {
+        let silent = m.last_torque_rx != 0
+            && !m.finished
+            && now.saturating_sub(m.last_torque_rx) > SILENT_NS;
+        if silent && !self.controller_reported {
+            eprintln!(
+                "monitor: no torque from a controller for {} s (controller gone or stuck)",
+                SILENT_NS / 1_000_000_000
+            );
+        } else if !silent && self.controller_reported {
+            eprintln!("monitor: a controller answers again");
+        }
+        self.controller_reported = silent;
+    }
 }
 
 pub fn age(l: Liveness) -> String {
