@@ -86,6 +86,10 @@ pub struct BenchArgs {
     /// Print the plan and exit.
     #[arg(long)]
     pub list: bool,
+    /// Do not measure: re-render the Markdown report of an earlier run's bench.json
+    /// (to stdout, or to --report PATH).
+    #[arg(long, value_name = "BENCH.json")]
+    pub render: Option<PathBuf>,
 }
 
 /// How the gap detector runs during each cell and baseline.
@@ -560,6 +564,30 @@ pub fn run(a: &BenchArgs) -> i32 {
 }
 
 fn run_inner(a: &BenchArgs) -> Result<(), String> {
+    if let Some(p) = &a.render {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let mut rep: BenchReport =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+        // Targets again from the stored figures (their notes may have changed format).
+        let reference = rep
+            .cells
+            .iter()
+            .find(|c| c.scenario == "fl-pd")
+            .or(rep.cells.first())
+            .map(|c| c.scenario.clone())
+            .unwrap_or_default();
+        rep.targets = report::targets(&rep.ratios, &rep.cells, rep.soak.as_deref(), &reference);
+        if let Some(j) = &a.json {
+            let json = serde_json::to_string_pretty(&rep).map_err(|e| e.to_string())? + "\n";
+            std::fs::write(j, json).map_err(|e| format!("{}: {e}", j.display()))?;
+        }
+        let md = report::markdown(&rep);
+        match &a.report {
+            Some(out) => std::fs::write(out, md).map_err(|e| format!("{}: {e}", out.display()))?,
+            None => print!("{md}"),
+        }
+        return Ok(());
+    }
     let ctrls = controllers(&a.scenarios);
     let items = plan(a, &ctrls)?;
     let total_s: f64 = items.iter().map(|i| i.expected_s()).sum();
@@ -698,7 +726,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
 }
 
 fn print_summary(r: &BenchReport) {
-    let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
+    let f = |v: Option<f64>| report::fmt_ratio(v);
     println!("ratios (this run):");
     println!(
         "  loop_vs_iceoryx2_p50   {}  (transport only {})",

@@ -324,7 +324,7 @@ pub fn targets(
             r.wake_vs_nanosleep_p99,
             0.1,
             match r.wake_vs_nanosleep_p99_event {
-                Some(x) => format!("event-wait 1 kHz cell: {x:.3}"),
+                Some(x) => format!("event-wait 1 kHz cell: {}", fmt_ratio(Some(x))),
                 None => String::new(),
             },
         ),
@@ -400,9 +400,12 @@ pub fn targets(
 
 // ---------------------------------------------------------------- Markdown
 
-fn f(v: Option<f64>, digits: usize) -> String {
+/// A ratio for humans: 3 decimals, or 3 significant digits when it is tiny.
+pub fn fmt_ratio(v: Option<f64>) -> String {
     match v {
-        Some(x) => format!("{x:.digits$}"),
+        Some(x) if x.fract() == 0.0 => format!("{x:.0}"),
+        Some(x) if x.abs() < 0.01 => format!("{x:.2e}"),
+        Some(x) => format!("{x:.3}"),
         None => "—".into(),
     }
 }
@@ -462,7 +465,7 @@ pub fn markdown(r: &BenchReport) -> String {
             "| `{}` | {} | {} | {} | {} |",
             t.name,
             t.want,
-            f(t.value, 3),
+            fmt_ratio(t.value),
             met(t.met),
             t.note
         );
