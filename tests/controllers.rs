@@ -127,6 +127,11 @@ fn impedance_settles_at_x_eq_and_complies_like_the_reference_model() {
         "kind = \"step\"\nstart_s = 1.0\nforce = [10.0, 0.0]",
     );
     assert_ne!(pushed, text, "the test's edit of impedance.toml must apply");
+    // The scenario's [expect] describes free motion (settle at X_eq): not this variant.
+    let pushed = match pushed.find("\n[expect]") {
+        Some(i) => pushed[..i].to_string(),
+        None => pushed,
+    };
     let dir = tmpdir("imp-step-scen");
     let path = dir.join("impedance-step.toml");
     std::fs::write(&path, pushed).unwrap();
