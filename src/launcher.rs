@@ -430,7 +430,6 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         expectations: Vec::new(),
     };
     let mut summary = summary;
-    let mut failure = failure;
     if sc.controller.compare_without_subtask && !args.no_subtask && failure.is_none() {
         match compare_without_subtask(args, &common.session) {
             Ok(mean) => {
@@ -446,7 +445,14 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     print_summary(&summary);
     // The scenario's [expect] table: each check printed with its measured value.
     // The Ψ = 0 comparison run of the manipulability experiment is judged by its parent.
+    // The bounds describe the scenario as written: a run shortened or re-rated on the
+    // command line is not judged by them.
     let failed_expectations = if args.no_subtask {
+        0
+    } else if args.duration.is_some() || args.rate.is_some() {
+        if !sc.expect.is_empty() {
+            println!("  expectations: not checked (--duration/--rate override the scenario)");
+        }
         0
     } else {
         check_expectations(&sc, &mut summary)
