@@ -110,7 +110,7 @@ proptest! {
     ) {
         let text = format!("m = [{}]\nl = [{}]\n",
             m.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ").replace("NaN", "nan"),
-            l.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ").replace("inf", "inf"));
+            l.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", "));
         let table: toml::Table = text.parse().unwrap();
         match RobotParams::from_table(RobotKind::Planar4, &table, "p.toml", "") {
             Ok(RobotParams::Planar4(p)) => {
