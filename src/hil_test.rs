@@ -124,6 +124,7 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
     let _ = std::fs::remove_file(&summary_path);
+    remove_management_files(&session);
     let expectations = summary
         .as_ref()
         .map(|s| s.expectations.clone())
@@ -160,6 +161,20 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
         reason,
         expectations,
         output,
+    }
+}
+
+/// iceoryx2 keeps one small management file per prefix even after a clean exit; a
+/// test session is used once, so remove it (and its Ψ = 0 comparison session's).
+fn remove_management_files(session: &str) {
+    let prefixes = [format!("hilo_{session}_"), format!("hilo_{session}-nosub_")];
+    if let Ok(rd) = std::fs::read_dir("/dev/shm") {
+        for e in rd.flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if n.ends_with("global_mgmt") && prefixes.iter().any(|p| n.starts_with(p.as_str())) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
     }
 }
 
