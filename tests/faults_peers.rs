@@ -6,22 +6,10 @@ mod common;
 use common::*;
 
 use std::io::Read;
-use std::os::unix::process::CommandExt;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 use shared::session::{self, Session};
-
-fn role(args: &[&str]) -> Child {
-    Command::new(hilo())
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .process_group(0)
-        .spawn()
-        .unwrap()
-}
 
 fn wait_exit(c: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
     let t = Instant::now();

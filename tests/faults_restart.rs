@@ -4,7 +4,6 @@
 mod common;
 use common::*;
 
-use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -47,18 +46,6 @@ fn observer(
             std::thread::sleep(Duration::from_micros(500));
         }
     })
-}
-
-fn role(args: &[&str]) -> Child {
-    use std::os::unix::process::CommandExt;
-    Command::new(hilo())
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .process_group(0)
-        .spawn()
-        .unwrap()
 }
 
 fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {

@@ -40,6 +40,19 @@ pub fn spawn(args: &[&str]) -> Child {
     cmd.spawn().expect("start hilo")
 }
 
+/// Start one role (`plant`, `controller`, `monitor` …) in its own process group, stderr
+/// captured, stdout discarded.
+pub fn role(args: &[&str]) -> Child {
+    Command::new(hilo())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .process_group(0)
+        .spawn()
+        .expect("start a hilo role")
+}
+
 /// Kill a process group started by [`spawn`].
 pub fn kill_group(pgid: u32) {
     unsafe { libc::kill(-(pgid as i32), libc::SIGKILL) };
