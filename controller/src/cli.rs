@@ -21,21 +21,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let argv =
-        std::iter::once(OsString::from("controller")).chain(args.into_iter().map(Into::into));
-    let cli = match ControllerCli::try_parse_from(argv) {
-        Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
-        }
-    };
-    match crate::live::run(&cli.live) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("controller: error: {e}");
-            e.exit_code()
-        }
-    }
+    shared::cli_main::run_cli("controller", args, |cli: ControllerCli| {
+        crate::live::run(&cli.live)
+    })
 }

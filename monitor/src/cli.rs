@@ -62,16 +62,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let argv = std::iter::once(OsString::from("monitor")).chain(args.into_iter().map(Into::into));
-    let cli = match MonitorCli::try_parse_from(argv) {
-        Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
-        }
-    };
-    let result = match &cli.command {
+    shared::cli_main::run_cli("monitor", args, |cli: MonitorCli| match &cli.command {
         None => crate::app::run(&cli.args),
         Some(Cmd::Export { file, csv }) => crate::export::export_csv(file, csv).map(|files| {
             for f in files {
@@ -86,12 +77,5 @@ where
             })
         }
         Some(Cmd::SeedFigures { runs, out }) => crate::seed_figures::run(runs, out),
-    };
-    match result {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("monitor: error: {e}");
-            e.exit_code()
-        }
-    }
+    })
 }

@@ -36,25 +36,9 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let argv = std::iter::once(OsString::from("plant")).chain(args.into_iter().map(Into::into));
-    let cli = match PlantCli::try_parse_from(argv) {
-        Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
-        }
-    };
-    let result = match &cli.command {
+    shared::cli_main::run_cli("plant", args, |cli: PlantCli| match &cli.command {
         Some(PlantCommand::Dynamics(a)) => dynamics::run(a),
         Some(PlantCommand::Simulate(a)) => simulate::run(a),
         None => crate::live::run(&cli.live),
-    };
-    match result {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("plant: error: {e}");
-            e.exit_code()
-        }
-    }
+    })
 }
