@@ -115,6 +115,9 @@ fn controller_sigkill_twenty_times_plant_stays_safe_and_restart_resumes() {
         std::thread::sleep(Duration::from_millis(50 + rng(&mut seed) % 300));
         unsafe { libc::kill(ctl.id() as i32, libc::SIGKILL) };
         let _ = ctl.wait();
+        // Let the observer drain the dead controller's last torques (it polls every
+        // 0.5 ms) before asking which cycle it answered last.
+        std::thread::sleep(Duration::from_millis(50));
         let last_seq = seen
             .lock()
             .unwrap()
