@@ -1,6 +1,8 @@
 //! Monitors attach and detach at any time, several at once, without disturbing the
 //! loop: one is killed mid-run, another joins late; every cycle is still answered,
 //! and the monitors still attached leave by themselves on the plant's final state.
+//! The late one subscribes to the loop's services directly (`--feed direct`), the
+//! others read the plant's monitor tap (the default).
 
 mod common;
 use common::*;
@@ -30,25 +32,27 @@ fn monitors_come_and_go_without_disturbing_the_loop() {
     let reports: Vec<String> = (0..3)
         .map(|i| dir.join(format!("mon{i}.json")).display().to_string())
         .collect();
-    let mon = |r: &str| {
+    let mon = |r: &str, feed: &str| {
         spawn(&[
             "monitor",
             "--session",
             &s,
             "--headless",
             "--quiet",
+            "--feed",
+            feed,
             "--report",
             r,
         ])
     };
-    let mut killed = mon(&reports[0]);
-    let mut early = mon(&reports[1]);
+    let mut killed = mon(&reports[0], "tap");
+    let mut early = mon(&reports[1], "tap");
     std::thread::sleep(Duration::from_millis(400));
     // Detach the hard way: SIGKILL, no clean-up.
     kill_group(killed.id());
     let _ = killed.wait();
     std::thread::sleep(Duration::from_millis(200));
-    let mut late = mon(&reports[2]);
+    let mut late = mon(&reports[2], "direct");
     std::thread::sleep(Duration::from_millis(700));
     // End the (long) lockstep run as Ctrl-C would: the plant still sends its final state.
     unsafe { libc::kill(run_pgid as i32, libc::SIGINT) };
@@ -103,6 +107,15 @@ fn monitors_come_and_go_without_disturbing_the_loop() {
         // covers what they were attached for.
         let lost = rep["lost_samples"].as_u64().unwrap();
         assert!(got > 100 && got + lost <= cycles + 2, "{r}: {rep}");
+        // Torques and telemetry came too, by either feed.
+        assert!(
+            rep["torques_received"].as_u64().unwrap() > 100,
+            "{r}: {rep}"
+        );
+        assert!(
+            rep["telemetry_received"].as_u64().unwrap() > 100,
+            "{r}: {rep}"
+        );
     }
     remove_session_files(&s);
     let _ = std::fs::remove_dir_all(&dir);

@@ -84,25 +84,18 @@ fn lockstep_recording_is_lossless_and_exports_exactly() {
     let states = seqs("/state");
     let torques = seqs("/torque");
     // Cycles 0..CYCLES, plus the final state (seq = CYCLES) that ends the run.
-    // Cycle 0 is the handshake: the plant may re-send it until the controller answers.
-    for k in 1..=CYCLES {
+    for k in 0..=CYCLES {
         assert_eq!(states.get(&k), Some(&1), "state {k}");
     }
-    assert!(states.contains_key(&0));
     assert_eq!(states.len() as u64, CYCLES + 1);
-    for k in 1..CYCLES {
+    for k in 0..CYCLES {
         assert_eq!(torques.get(&k), Some(&1), "torque {k}");
     }
-    assert!(torques.contains_key(&0));
     assert_eq!(torques.len() as u64, CYCLES);
-    // A re-send can go out before the controller has subscribed (it is then never
-    // answered), so the handshake has at least one and at most one torque per state.
-    assert!(
-        (1..=states[&0]).contains(&torques[&0]),
-        "handshake: {} states, {} torques",
-        states[&0],
-        torques[&0]
-    );
+    // The plant's tap hands the monitors the handshake state as it was answered, not
+    // its re-sends, and the answer it took (not repeats of it).
+    assert_eq!(states[&0], 1, "handshake state");
+    assert_eq!(torques[&0], 1, "handshake torque");
     assert_eq!(seqs("/telemetry").len() as u64, CYCLES);
     assert_eq!(per_topic["/plant_info"].len(), 1);
     // Log time = the message's monotonic timestamp.

@@ -10,7 +10,7 @@ use shared::error::{HiloError, Result};
 use shared::report::write_json;
 use shared::signals;
 
-use crate::live::{Live, Outputs};
+use crate::live::{Feed, Live, Outputs};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct MonitorArgs {
@@ -37,6 +37,11 @@ pub struct MonitorArgs {
     /// Write HdrHistogram interval logs (round trip, compute; one interval a second).
     #[arg(long, value_name = "FILE")]
     pub hlog: Option<PathBuf>,
+    /// Where the loop's messages come from: `tap` (the plant's monitor feed, batched off
+    /// the hot path: any number of monitors leave the loop alone) or `direct` (subscribe
+    /// to the loop's own services: each monitor costs every send ~70 ns; for comparisons).
+    #[arg(long, value_enum, default_value_t = Feed::Tap)]
+    pub feed: Feed,
     /// Create this file once subscribed (used by `hilo run`).
     #[arg(long, value_name = "PATH", hide = true)]
     pub ready_file: Option<PathBuf>,
@@ -51,6 +56,7 @@ impl MonitorArgs {
             record: self.record.clone(),
             hlog: self.hlog.clone(),
             ready_file: self.ready_file.clone(),
+            feed: self.feed,
         }
     }
 }

@@ -1,19 +1,24 @@
 //! The monitor's side of the session: its subscriptions and one poll that drains every
 //! queue into the model, the recording and the histogram log.
 //!
-//! The loop never waits for a monitor: its queues (`MONITOR_BUFFER` = 1024 deep)
-//! overflow safely, oldest first. A monitor that lags therefore loses samples; each
-//! hole shows as a sequence gap, is counted, and (when recording) is written to the
-//! recording's `/gap` channel.
+//! By default the loop's messages come from the plant's monitor tap
+//! (`hilo/<session>/monitor`, batches of 32 cycles, plant/src/tap.rs), so attaching a
+//! monitor adds no subscriber to the loop's own services. `--feed direct` subscribes to
+//! `state`, `torque` and `telemetry` themselves instead (what the tap saves is measured
+//! against it: scripts/bench-monitors.sh).
+//!
+//! The loop never waits for a monitor: its queues overflow safely, oldest first. A
+//! monitor that lags therefore loses samples; each hole shows as a sequence gap, is
+//! counted, and (when recording) is written to the recording's `/gap` channel.
 
 use std::path::PathBuf;
 use std::time::Duration;
 
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
-use shared::messages::{PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use shared::messages::{MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use shared::report::MonitorReport;
-use shared::session::{self, Session, Sub, MONITOR_BUFFER};
+use shared::session::{self, Session, Sub, MONITOR_BUFFER, MONITOR_FEED_BUFFER};
 
 use crate::hlog::{HlogWriter, TAG_COMPUTE, TAG_ROUND_TRIP};
 use crate::model::Model;
@@ -28,14 +33,43 @@ pub struct Outputs {
     /// Created once the subscriptions exist (the launcher waits for it before it
     /// starts the plant, so a recording starts at cycle 0).
     pub ready_file: Option<PathBuf>,
+    pub feed: Feed,
+}
+
+/// Where the loop's state, torque and telemetry messages come from.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Feed {
+    /// The plant's monitor tap: batches off the hot path; the loop's services keep one
+    /// subscriber each however many monitors attach.
+    #[default]
+    Tap,
+    /// Subscribe to the loop's `state`, `torque` and `telemetry` services themselves:
+    /// each such monitor costs every send of the loop ~70 ns (for comparisons).
+    Direct,
+}
+
+enum LoopPorts {
+    Tap(Sub<MonitorBatch>),
+    Direct {
+        state: Sub<StateMsg>,
+        torque: Sub<TorqueMsg>,
+        telemetry: Sub<TelemetryMsg>,
+    },
 }
 
 struct Ports {
-    state: Sub<StateMsg>,
-    torque: Sub<TorqueMsg>,
-    telemetry: Sub<TelemetryMsg>,
+    feed: LoopPorts,
     stats: Sub<StatsMsg>,
     info: Sub<PlantInfoMsg>,
+}
+
+/// Sequence holes met while draining, written to `/gap` after the drain.
+#[derive(Default)]
+struct Holes {
+    state: Vec<(u64, u64, u64)>,
+    torque: Vec<(u64, u64, u64)>,
+    telemetry: Vec<(u64, u64, u64)>,
+    drained: [u64; 3],
 }
 
 pub struct Live {
@@ -57,10 +91,24 @@ impl Live {
     pub fn open(session_name: &str, out: &Outputs, comment: &str) -> Result<Live> {
         let sess = Session::join(session_name, "monitor")?;
         let n = |leaf: &str| session::service_name(&sess.name, leaf);
+        let feed = match out.feed {
+            Feed::Tap => LoopPorts::Tap(session::subscriber(
+                &sess.monitor_feed()?,
+                &n("monitor"),
+                MONITOR_FEED_BUFFER,
+            )?),
+            Feed::Direct => LoopPorts::Direct {
+                state: session::subscriber(&sess.state()?, &n("state"), MONITOR_BUFFER)?,
+                torque: session::subscriber(&sess.torque()?, &n("torque"), MONITOR_BUFFER)?,
+                telemetry: session::subscriber(
+                    &sess.telemetry()?,
+                    &n("telemetry"),
+                    MONITOR_BUFFER,
+                )?,
+            },
+        };
         let ports = Ports {
-            state: session::subscriber(&sess.state()?, &n("state"), MONITOR_BUFFER)?,
-            torque: session::subscriber(&sess.torque()?, &n("torque"), MONITOR_BUFFER)?,
-            telemetry: session::subscriber(&sess.telemetry()?, &n("telemetry"), MONITOR_BUFFER)?,
+            feed,
             stats: session::subscriber(&sess.stats()?, &n("stats"), 64)?,
             info: session::subscriber(&sess.plant_info()?, &n("plant_info"), 1)?,
         };
@@ -141,58 +189,48 @@ impl Live {
             taken += 1;
         }
         // Order matters for stamping: a cycle's torque is published before its telemetry.
-        let mut drained = 0u64;
-        let mut holes = Vec::new();
-        while let Ok(Some(s)) = self.ports.state.receive() {
-            let m = *s;
-            drop(s);
-            drained += 1;
-            let missing = self.model.on_state(&m, now);
-            if missing > 0 {
-                holes.push((m.run_id, m.seq, missing));
+        let mut holes = Holes::default();
+        match &self.ports.feed {
+            LoopPorts::Tap(feed) => {
+                while let Ok(Some(b)) = feed.receive() {
+                    for m in b.states() {
+                        Self::take_state(&mut self.model, &mut self.rec, &mut holes, m, now)?;
+                    }
+                    for m in b.torques() {
+                        Self::take_torque(&mut self.model, &mut self.rec, &mut holes, m, now)?;
+                    }
+                    for m in b.telemetry() {
+                        Self::take_telemetry(&mut self.model, &mut self.rec, &mut holes, m, now)?;
+                    }
+                }
             }
-            if let Some(r) = &mut self.rec {
-                r.state(&m)?;
-            }
-        }
-        for (run, seq, missing) in holes.drain(..) {
-            self.gap("state", run, seq, missing, drained, now)?;
-        }
-        taken += drained as usize;
-        drained = 0;
-        while let Ok(Some(s)) = self.ports.torque.receive() {
-            let m = *s;
-            drop(s);
-            drained += 1;
-            let missing = self.model.on_torque(&m, now);
-            if missing > 0 {
-                holes.push((m.run_id, m.seq, missing));
-            }
-            if let Some(r) = &mut self.rec {
-                r.torque(&m)?;
-            }
-        }
-        for (run, seq, missing) in holes.drain(..) {
-            self.gap("torque", run, seq, missing, drained, now)?;
-        }
-        taken += drained as usize;
-        drained = 0;
-        while let Ok(Some(s)) = self.ports.telemetry.receive() {
-            let m = *s;
-            drop(s);
-            drained += 1;
-            let missing = self.model.on_telemetry(&m, now);
-            if missing > 0 {
-                holes.push((0, m.seq, missing));
-            }
-            if let Some(r) = &mut self.rec {
-                r.telemetry(&m, now)?;
+            LoopPorts::Direct {
+                state,
+                torque,
+                telemetry,
+            } => {
+                while let Ok(Some(s)) = state.receive() {
+                    Self::take_state(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
+                }
+                while let Ok(Some(s)) = torque.receive() {
+                    Self::take_torque(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
+                }
+                while let Ok(Some(s)) = telemetry.receive() {
+                    Self::take_telemetry(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
+                }
             }
         }
-        for (run, seq, missing) in holes.drain(..) {
-            self.gap("telemetry", run, seq, missing, drained, now)?;
+        let [ds, dt, dm] = holes.drained;
+        for (run, seq, missing) in std::mem::take(&mut holes.state) {
+            self.gap("state", run, seq, missing, ds, now)?;
         }
-        taken += drained as usize;
+        for (run, seq, missing) in std::mem::take(&mut holes.torque) {
+            self.gap("torque", run, seq, missing, dt, now)?;
+        }
+        for (run, seq, missing) in std::mem::take(&mut holes.telemetry) {
+            self.gap("telemetry", run, seq, missing, dm, now)?;
+        }
+        taken += (ds + dt + dm) as usize;
         while let Ok(Some(s)) = self.ports.stats.receive() {
             let m = *s;
             drop(s);
@@ -206,6 +244,60 @@ impl Live {
             self.close_interval(now)?;
         }
         Ok(taken)
+    }
+
+    fn take_state(
+        model: &mut Model,
+        rec: &mut Option<Recorder>,
+        holes: &mut Holes,
+        m: &StateMsg,
+        now: u64,
+    ) -> Result<()> {
+        holes.drained[0] += 1;
+        let missing = model.on_state(m, now);
+        if missing > 0 {
+            holes.state.push((m.run_id, m.seq, missing));
+        }
+        if let Some(r) = rec {
+            r.state(m)?;
+        }
+        Ok(())
+    }
+
+    fn take_torque(
+        model: &mut Model,
+        rec: &mut Option<Recorder>,
+        holes: &mut Holes,
+        m: &TorqueMsg,
+        now: u64,
+    ) -> Result<()> {
+        holes.drained[1] += 1;
+        let missing = model.on_torque(m, now);
+        if missing > 0 {
+            holes.torque.push((m.run_id, m.seq, missing));
+        }
+        if let Some(r) = rec {
+            r.torque(m)?;
+        }
+        Ok(())
+    }
+
+    fn take_telemetry(
+        model: &mut Model,
+        rec: &mut Option<Recorder>,
+        holes: &mut Holes,
+        m: &TelemetryMsg,
+        now: u64,
+    ) -> Result<()> {
+        holes.drained[2] += 1;
+        let missing = model.on_telemetry(m, now);
+        if missing > 0 {
+            holes.telemetry.push((0, m.seq, missing));
+        }
+        if let Some(r) = rec {
+            r.telemetry(m, now)?;
+        }
+        Ok(())
     }
 
     fn close_interval(&mut self, now: u64) -> Result<()> {

@@ -3,14 +3,12 @@
 
 use std::time::Duration;
 
-use iceoryx2::port::update_connections::UpdateConnections;
 use shared::args::{CommonArgs, WaitMode};
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
 use shared::messages::{
-    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
-    MAX_PARAMS,
+    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg, MAX_PARAMS,
 };
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
@@ -22,6 +20,7 @@ use shared::signals;
 use crate::external_force::{joint_torque, ForceProfile};
 use crate::fallback::{validate, Applied, Fallback, Fault};
 use crate::integrator::rk4_substeps;
+use crate::tap::Tap;
 
 /// A wake-up this late is a stall of the machine, not scheduling noise.
 const STALL_NS: u64 = 10_000_000;
@@ -74,21 +73,15 @@ pub fn run(args: &LiveArgs) -> Result<()> {
 struct Ports {
     state: Pub<StateMsg>,
     torque: Sub<TorqueMsg>,
-    info: Pub<PlantInfoMsg>,
     stats: Pub<StatsMsg>,
     state_notify: Notif,
     torque_listen: Option<Listen>,
-    /// The controller's telemetry (newest only) and its latched re-publication: the
-    /// plant outlives controllers, so a restarted one can `--resume` from it.
-    telemetry: Sub<TelemetryMsg>,
-    estimate: Pub<TelemetryMsg>,
 }
 
 fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
     let n = |leaf: &str| session::service_name(&sess.name, leaf);
     let state_svc = sess.state()?;
     let torque_svc = sess.torque()?;
-    let info_svc = sess.plant_info()?;
     let stats_svc = sess.stats()?;
     let state_ev = sess.state_event()?;
     let torque_ev = sess.torque_event()?;
@@ -96,10 +89,7 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
         state: session::publisher(&state_svc, &n("state"))?,
         // Several torques in flight at most (a re-sent answer plus the current one).
         torque: session::subscriber(&torque_svc, &n("torque"), 8)?,
-        info: session::publisher(&info_svc, &n("plant_info"))?,
         stats: session::publisher(&stats_svc, &n("stats"))?,
-        telemetry: session::subscriber(&sess.telemetry()?, &n("telemetry"), 1)?,
-        estimate: session::publisher(&sess.estimate()?, &n("estimate"))?,
         state_notify: state_ev
             .notifier_builder()
             .create()
@@ -152,7 +142,6 @@ where
     let common = &args.common;
     let sess = Session::join(&common.session, "plant")?;
     let ports = open_ports(&sess, common.wait)?;
-    shared::realtime::apply("plant", common.cpu, common.fifo, common.mlock);
 
     let run = &sc.run;
     let period = run.period_ns();
@@ -184,7 +173,10 @@ where
     info.substeps = run.substeps;
     info.lockstep = lockstep as u32;
     info.planned_cycles = planned;
-    session::send(&ports.info, info)?;
+    // The tap publishes `info` (latched) and feeds the monitors; it starts before this
+    // thread pins itself, so it stays an ordinary thread (plant/src/tap.rs).
+    let mut tap = Tap::start(&sess.name, info)?;
+    shared::realtime::apply("plant", common.cpu, common.fifo, common.mlock);
 
     let mut q = Vec4::from(sc.q0);
     let mut qd = Vec4::from(sc.qd0);
@@ -274,6 +266,7 @@ where
             t_k + deadline
         };
         let mut answer: Option<std::result::Result<Vec4, Fault>> = None;
+        let mut taken: Option<TorqueMsg> = None;
         let mut last_send = state.t_pub_ns;
         prev_rtt = 0;
         loop {
@@ -295,14 +288,17 @@ where
                     // attached) are expected; anything else is a late or foreign torque.
                     if !(t.run_id == run_id && t.seq == 0) {
                         c.stale += 1;
+                        tap.torque(&t);
                     }
                     continue;
                 }
                 if t.seq > seq || answer.is_some() {
                     c.duplicate += 1;
+                    tap.torque(&t);
                     continue;
                 }
                 accepted = Some((t.seq, t.controller_id, t.tau));
+                taken = Some(t);
                 // The answer to this cycle: measure every stage of its round trip.
                 prev_rtt = a.saturating_sub(t.t_state_pub_ns);
                 h.round_trip.record(prev_rtt);
@@ -349,9 +345,6 @@ where
                 session::send(&ports.state, state)?;
                 let _ = ports.state_notify.notify();
                 last_send = state.t_pub_ns;
-                // A (re)starting controller or monitor gets the latched samples.
-                let _ = ports.estimate.update_connections();
-                let _ = ports.info.update_connections();
             }
             match &ports.torque_listen {
                 Some(l) => {
@@ -361,6 +354,12 @@ where
                 None if seq == 0 => std::thread::sleep(Duration::from_micros(100)),
                 None => std::hint::spin_loop(),
             }
+        }
+        // The monitors get the state as it was answered (not its re-sends), then the
+        // torque that answered it.
+        tap.state(&state);
+        if let Some(t) = &taken {
+            tap.torque(t);
         }
         if seq == 0 {
             // Handshake done: the clock starts now.
@@ -425,21 +424,6 @@ where
         c.cycles += 1;
         seq += 1;
 
-        // Every 10 cycles: latch the newest estimate for a controller that restarts.
-        if seq.is_multiple_of(10) {
-            let mut newest = None;
-            while let Ok(Some(t)) = ports.telemetry.receive() {
-                newest = Some(*t);
-            }
-            if let Some(t) = newest.filter(|t| t.n_theta > 0) {
-                let _ = session::send(&ports.estimate, t);
-            }
-            // History reaches a new subscriber only when the publisher updates its
-            // connections: do it here so late joiners get the latched samples.
-            let _ = ports.estimate.update_connections();
-            let _ = ports.info.update_connections();
-        }
-
         // Once a second: cumulative figures for the monitor.
         let now = now_ns();
         if now - last_stats >= 1_000_000_000 {
@@ -467,6 +451,7 @@ where
     state.t_pub_ns = now_ns();
     let _ = session::send(&ports.state, state);
     let _ = ports.state_notify.notify();
+    let tap_stats = tap.finish(&state);
     fill_stats(&mut stats_msg, &h, &c, now_ns());
     let _ = session::send(&ports.stats, stats_msg);
 
@@ -498,6 +483,8 @@ where
         transport_back_ns: h.transport_back.summary(),
         wake_latency_ns: h.wake.summary(),
         period_jitter_ns: h.jitter.summary(),
+        monitor_feed_batches: tap_stats.batches,
+        monitor_feed_dropped: tap_stats.dropped,
         interrupted,
     };
     eprintln!(

@@ -97,6 +97,55 @@ pub struct TelemetryMsg {
     pub compute_ns: u64,
 }
 
+/// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~10 k
+/// batches/s, so fanning out to 16 monitors costs the plant's tap thread a few % of a
+/// core instead of costing the loop ~70 ns per monitor per message.
+pub const MONITOR_BATCH: usize = 32;
+
+/// Plant (tap thread) → monitors: the loop's messages in the order the plant took them,
+/// copied off the hot path (`hilo/<session>/monitor`, see plant/src/tap.rs). The state
+/// of a cycle is in the batch once the cycle is over (the one the controller answered,
+/// not its re-sends); torques are those the plant received, minus identical re-answers
+/// to a re-sent state; telemetry is every sample the controller published.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("hilo::MonitorBatch/v1")]
+#[repr(C)]
+pub struct MonitorBatch {
+    pub n_state: u32,
+    pub n_torque: u32,
+    pub n_telemetry: u32,
+    pub _reserved: u32,
+    pub state: [StateMsg; MONITOR_BATCH],
+    pub torque: [TorqueMsg; MONITOR_BATCH],
+    pub telemetry: [TelemetryMsg; MONITOR_BATCH],
+}
+
+impl MonitorBatch {
+    pub fn empty() -> Self {
+        MonitorBatch {
+            n_state: 0,
+            n_torque: 0,
+            n_telemetry: 0,
+            _reserved: 0,
+            state: [StateMsg::zeroed(); MONITOR_BATCH],
+            torque: [TorqueMsg::zeroed(); MONITOR_BATCH],
+            telemetry: [TelemetryMsg::zeroed(); MONITOR_BATCH],
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.n_state == 0 && self.n_torque == 0 && self.n_telemetry == 0
+    }
+    pub fn states(&self) -> &[StateMsg] {
+        &self.state[..(self.n_state as usize).min(MONITOR_BATCH)]
+    }
+    pub fn torques(&self) -> &[TorqueMsg] {
+        &self.torque[..(self.n_torque as usize).min(MONITOR_BATCH)]
+    }
+    pub fn telemetry(&self) -> &[TelemetryMsg] {
+        &self.telemetry[..(self.n_telemetry as usize).min(MONITOR_BATCH)]
+    }
+}
+
 /// Plant → everyone, latched (history 1): what is being simulated.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("hilo::PlantInfo/v1")]
@@ -229,6 +278,18 @@ impl StateMsg {
 }
 
 impl TorqueMsg {
+    pub fn zeroed() -> Self {
+        TorqueMsg {
+            seq: 0,
+            run_id: 0,
+            t_state_pub_ns: 0,
+            t_recv_ns: 0,
+            t_compute_start_ns: 0,
+            t_compute_end_ns: 0,
+            tau: [0.0; 4],
+            controller_id: 0,
+        }
+    }
     /// True if every torque entry is a finite number (NaN/Inf never reach the integrator).
     pub fn is_finite(&self) -> bool {
         self.tau.iter().all(|t| t.is_finite())
@@ -303,6 +364,7 @@ mod tests {
             assert_eq!(TelemetryMsg::type_name(), "hilo::Telemetry/v1");
             assert_eq!(PlantInfoMsg::type_name(), "hilo::PlantInfo/v1");
             assert_eq!(StatsMsg::type_name(), "hilo::Stats/v1");
+            assert_eq!(MonitorBatch::type_name(), "hilo::MonitorBatch/v1");
         }
     }
 

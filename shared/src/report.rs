@@ -43,6 +43,13 @@ pub struct PlantReport {
     pub transport_back_ns: Summary,
     pub wake_latency_ns: Summary,
     pub period_jitter_ns: Summary,
+    /// Batches the plant's monitor tap published (`hilo/<session>/monitor`).
+    #[serde(default)]
+    pub monitor_feed_batches: u64,
+    /// Messages the hot loop dropped because the tap's ring was full (the tap thread
+    /// stalled): monitors saw them as sequence gaps. The loop itself lost nothing.
+    #[serde(default)]
+    pub monitor_feed_dropped: u64,
     pub interrupted: bool,
 }
 

@@ -13,7 +13,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::error::{HiloError, Result};
-use crate::messages::{PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use crate::messages::{MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 
 pub type Svc = ipc::Service;
 pub type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
@@ -28,6 +28,10 @@ pub type Listen = Listener<Svc>;
 pub const MONITOR_BUFFER: usize = 1024;
 /// Enough subscribers for the controller plus 16 monitors plus a spare.
 const MAX_SUBSCRIBERS: usize = 24;
+/// Batches a monitor may queue on `hilo/<session>/monitor`: 64 × 32 = 2048 cycles, 7 ms
+/// of a spinning lockstep loop, 2 s at 1 kHz. Shared memory ≈ 20 KB × 64 × subscribers.
+pub const MONITOR_FEED_BUFFER: usize = 64;
+const MONITOR_FEED_SUBSCRIBERS: usize = 20;
 /// A restarted process may meet its dead predecessor's port before clean-up.
 const MAX_PUBLISHERS: usize = 4;
 const MAX_NODES: usize = 48;
@@ -161,6 +165,19 @@ impl Session {
     where
         T: std::fmt::Debug + ZeroCopySend,
     {
+        self.pubsub_sized(leaf, history, MAX_SUBSCRIBERS, MONITOR_BUFFER)
+    }
+
+    fn pubsub_sized<T>(
+        &self,
+        leaf: &str,
+        history: usize,
+        max_subscribers: usize,
+        max_buffer: usize,
+    ) -> Result<PubSub<T>>
+    where
+        T: std::fmt::Debug + ZeroCopySend,
+    {
         let name = service_name(&self.name, leaf);
         let svc_name: ServiceName = name
             .as_str()
@@ -176,10 +193,10 @@ impl Session {
                 .service_builder(&svc_name)
                 .publish_subscribe::<T>()
                 .max_publishers(MAX_PUBLISHERS)
-                .max_subscribers(MAX_SUBSCRIBERS)
+                .max_subscribers(max_subscribers)
                 .max_nodes(MAX_NODES)
                 .history_size(history)
-                .subscriber_max_buffer_size(MONITOR_BUFFER)
+                .subscriber_max_buffer_size(max_buffer)
                 .subscriber_max_borrowed_samples(2)
                 .enable_safe_overflow(true)
                 .open_or_create()
@@ -252,6 +269,12 @@ impl Session {
     pub fn estimate(&self) -> Result<PubSub<TelemetryMsg>> {
         self.pubsub("estimate", 1)
     }
+    /// Plant (tap thread) → monitors: the loop's state, torque and telemetry in batches
+    /// of [`crate::messages::MONITOR_BATCH`], so the hot services keep one subscriber each however
+    /// many monitors attach (docs/monitor.md, "Monitors and the loop").
+    pub fn monitor_feed(&self) -> Result<PubSub<MonitorBatch>> {
+        self.pubsub_sized("monitor", 0, MONITOR_FEED_SUBSCRIBERS, MONITOR_FEED_BUFFER)
+    }
     pub fn stats(&self) -> Result<PubSub<StatsMsg>> {
         self.pubsub("stats", 0)
     }
@@ -280,7 +303,7 @@ pub fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
     buffer: usize,
 ) -> Result<Sub<T>> {
     svc.subscriber_builder()
-        .buffer_size(buffer.clamp(1, MONITOR_BUFFER))
+        .buffer_size(buffer.clamp(1, svc.static_config().subscriber_max_buffer_size()))
         .create()
         .map_err(|e| HiloError::ipc(name, format!("cannot create subscriber: {e:?}")))
 }
