@@ -70,6 +70,9 @@ pub struct CellSpec {
     pub cycles: u64,
     /// The long soak cell (its own id).
     pub soak: bool,
+    /// Monitors subscribe to the loop's services themselves (`monitor --feed direct`)
+    /// instead of the plant's tap: the same-run baseline of what the tap saves.
+    pub direct_feed: bool,
 }
 
 impl CellSpec {
@@ -79,11 +82,12 @@ impl CellSpec {
             Mode::Paced(hz) => format!("paced{hz}"),
         };
         format!(
-            "{}-{}-{}-mon{}-{}{}",
+            "{}-{}-{}-mon{}{}-{}{}",
             self.wait.as_str(),
             mode,
             self.controller.name,
             self.monitors,
+            if self.direct_feed { "direct" } else { "" },
             if self.rt { "rt" } else { "nort" },
             if self.soak { "-soak" } else { "" }
         )
@@ -141,6 +145,12 @@ pub struct CellResult {
     pub steal_ns: u64,
     /// Samples the monitors missed (summed over monitors): the loop never waits for them.
     pub monitor_lost_samples: u64,
+    /// `tap` (the plant's monitor feed) or `direct` (monitors on the loop's services).
+    #[serde(default)]
+    pub monitor_feed: String,
+    /// Messages the plant's tap could not take (its thread starved): the monitors' loss.
+    #[serde(default)]
+    pub monitor_feed_dropped: u64,
     /// 1-minute load average at the start of the cell.
     pub load1: f64,
     pub round_trip_ns: Summary,
@@ -318,6 +328,8 @@ struct PlantFigures {
     wake_latency_ns: Summary,
     period_jitter_ns: Summary,
     interrupted: bool,
+    #[serde(default)]
+    monitor_feed_dropped: u64,
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
@@ -379,6 +391,7 @@ pub fn run_cell(
         controller: spec.controller.kind.clone(),
         scenario: spec.controller.name.clone(),
         monitors: spec.monitors,
+        monitor_feed: if spec.direct_feed { "direct" } else { "tap" }.into(),
         rt: spec.rt,
         load1: load1(),
         hist_log: hlog_rel.clone(),
@@ -396,6 +409,9 @@ pub fn run_cell(
         let mut a = vec!["monitor".to_string()];
         a.extend(common.iter().cloned());
         a.push("--quiet".into());
+        if spec.direct_feed {
+            a.push("--feed=direct".into());
+        }
         a.push(format!(
             "--report={}",
             tmp.join(format!("monitor{m}.json")).display()
@@ -477,6 +493,7 @@ pub fn run_cell(
                 0.0
             };
             result.deadline_misses = p.deadline_misses;
+            result.monitor_feed_dropped = p.monitor_feed_dropped;
             result.fallback_cycles = p.fallback_cycles;
             result.rejected_torques = p.rejected_torques;
             result.interrupted = p.interrupted;

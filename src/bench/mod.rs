@@ -83,6 +83,11 @@ pub struct BenchArgs {
     /// controllers get the first --monitors value. Cuts the full matrix by ~4× per controller.
     #[arg(long)]
     pub monitors_ref_only: bool,
+    /// Do not run the same-run baseline of the monitor tap: by default every cell with 16
+    /// monitors has a twin whose monitors subscribe to the loop's services directly
+    /// (`monitor --feed direct`), which shows what the tap saves.
+    #[arg(long)]
+    pub no_direct_baseline: bool,
     /// Print the plan and exit.
     #[arg(long)]
     pub list: bool,
@@ -272,7 +277,16 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             seconds,
             cycles,
             soak: false,
+            direct_feed: false,
         })
+    };
+    // The twin of a 16-monitor cell whose monitors bypass the plant's tap.
+    let direct = |item: Item| match item {
+        Item::Cell(mut c) => {
+            c.direct_feed = true;
+            Item::Cell(c)
+        }
+        other => other,
     };
     let secs = a.cell_seconds;
     let ns_iters = |hz: u32| ((hz as f64 * secs) as u64).max(a.min_paced_cycles.max(100));
@@ -289,6 +303,16 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             items.push(cell(WaitMode::Spin, Mode::Lockstep, c, 0, true, secs));
         }
         items.push(cell(WaitMode::Spin, Mode::Lockstep, r, 16, true, secs));
+        if !a.no_direct_baseline {
+            items.push(direct(cell(
+                WaitMode::Spin,
+                Mode::Lockstep,
+                r,
+                16,
+                true,
+                secs,
+            )));
+        }
         items.push(cell(WaitMode::Event, Mode::Lockstep, r, 0, true, secs));
         items.push(cell(WaitMode::Spin, Mode::Paced(1000), r, 0, true, secs));
         items.push(cell(WaitMode::Event, Mode::Paced(1000), r, 0, true, secs));
@@ -326,6 +350,9 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
                     };
                     for &mon in mons {
                         items.push(cell(w, m, c, mon, rt, secs));
+                        if mon == 16 && !a.no_direct_baseline {
+                            items.push(direct(cell(w, m, c, mon, rt, secs)));
+                        }
                     }
                 }
             }

@@ -105,6 +105,11 @@ pub struct MonitorEffect {
     pub p99_mon16_ns: u64,
     /// p99(16) / p99(0) − 1.
     pub change: f64,
+    /// The same with the 16 monitors on the loop's services (`--feed direct`), if run.
+    #[serde(default)]
+    pub p99_mon16_direct_ns: Option<u64>,
+    #[serde(default)]
+    pub change_direct: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -238,23 +243,29 @@ pub fn monitor_effect(cells: &[CellResult]) -> Vec<MonitorEffect> {
         .iter()
         .filter(|c| c.monitors == 0 && c.failure.is_none())
     {
-        let twin = cells.iter().find(|c| {
-            c.monitors == 16
-                && c.failure.is_none()
-                && c.wait == c0.wait
-                && c.mode == c0.mode
-                && c.rate_hz == c0.rate_hz
-                && c.scenario == c0.scenario
-                && c.rt == c0.rt
-        });
-        if let Some(c16) = twin {
+        let twin = |direct: bool| {
+            cells.iter().find(|c| {
+                c.monitors == 16
+                    && c.failure.is_none()
+                    && (c.monitor_feed == "direct") == direct
+                    && c.wait == c0.wait
+                    && c.mode == c0.mode
+                    && c.rate_hz == c0.rate_hz
+                    && c.scenario == c0.scenario
+                    && c.rt == c0.rt
+            })
+        };
+        if let Some(c16) = twin(false) {
             let (a, b) = (c0.round_trip_ns.p99, c16.round_trip_ns.p99);
             if a > 0 && b > 0 {
+                let d = twin(true).map(|c| c.round_trip_ns.p99).filter(|&d| d > 0);
                 out.push(MonitorEffect {
                     group: c0.id.clone(),
                     p99_mon0_ns: a,
                     p99_mon16_ns: b,
                     change: b as f64 / a as f64 - 1.0,
+                    p99_mon16_direct_ns: d,
+                    change_direct: d.map(|d| d as f64 / a as f64 - 1.0),
                 });
             }
         }
@@ -384,10 +395,18 @@ pub fn targets(
         met: main.map(|e| e.change < 0.10),
         note: match (main, worst_rt) {
             (Some(m), Some(w)) => format!(
-                "{}: p99 {} → {}; worst pinned pair {} {:+.0} %; {} pair(s) in the table below",
+                "{}: p99 {} → {}{}; worst pinned pair {} {:+.0} %; {} pair(s) in the table below",
                 m.group,
                 fmt_ns(m.p99_mon0_ns),
                 fmt_ns(m.p99_mon16_ns),
+                match (m.p99_mon16_direct_ns, m.change_direct) {
+                    (Some(d), Some(c)) => format!(
+                        " (monitors on the loop's services instead: {} {:+.0} %)",
+                        fmt_ns(d),
+                        c * 100.0
+                    ),
+                    _ => String::new(),
+                },
                 w.group,
                 w.change * 100.0,
                 eff.len()
@@ -562,16 +581,25 @@ pub fn markdown(r: &BenchReport) -> String {
         let _ = writeln!(m, "\n## 16 monitors vs none (round trip p99)\n");
         let _ = writeln!(
             m,
-            "| cell (mon0) | p99, 0 monitors | p99, 16 monitors | change |\n|---|---|---|---|"
+            "Monitors read the plant's tap (`hilo/<session>/monitor`, the default); the \
+             `direct` columns are the same-run baseline with 16 monitors subscribed to the \
+             loop's own services (`monitor --feed direct`).\n"
+        );
+        let _ = writeln!(
+            m,
+            "| cell (mon0) | p99, 0 monitors | p99, 16 monitors | change | p99, 16 direct | change, direct |\n|---|---|---|---|---|---|"
         );
         for e in &r.monitor_effect {
             let _ = writeln!(
                 m,
-                "| {} | {} | {} | {:+.1} % |",
+                "| {} | {} | {} | {:+.1} % | {} | {} |",
                 e.group,
                 fmt_ns(e.p99_mon0_ns),
                 fmt_ns(e.p99_mon16_ns),
-                e.change * 100.0
+                e.change * 100.0,
+                e.p99_mon16_direct_ns.map_or("—".into(), fmt_ns),
+                e.change_direct
+                    .map_or("—".into(), |c| format!("{:+.1} %", c * 100.0))
             );
         }
     }
@@ -683,6 +711,31 @@ mod tests {
             compute_ratios(&cells, &bl, "fl-pd").loop_vs_iceoryx2_p50,
             Some(2.0)
         );
+    }
+
+    #[test]
+    fn the_direct_feed_twin_is_the_baseline_not_the_measured_pair() {
+        let c0 = cell("a", "spin", 0, 0, true, "fl-pd");
+        let mut tap = cell("a16", "spin", 0, 16, true, "fl-pd");
+        tap.monitor_feed = "tap".into();
+        tap.round_trip_ns.p99 = 3100; // +3.3 %
+        let mut direct = cell("a16d", "spin", 0, 16, true, "fl-pd");
+        direct.monitor_feed = "direct".into();
+        direct.round_trip_ns.p99 = 6000; // +100 %
+                                         // Whatever the order, the tap cell is the pair and the direct one its baseline.
+        for cells in [
+            vec![c0.clone(), direct.clone(), tap.clone()],
+            vec![c0.clone(), tap.clone(), direct.clone()],
+        ] {
+            let e = monitor_effect(&cells);
+            assert_eq!(e.len(), 1);
+            assert_eq!(e[0].p99_mon16_ns, 3100);
+            assert_eq!(e[0].p99_mon16_direct_ns, Some(6000));
+            assert!((e[0].change_direct.unwrap() - 1.0).abs() < 1e-9);
+        }
+        // Without the baseline run there is no direct figure (not a zero).
+        let e = monitor_effect(&[c0, tap]);
+        assert_eq!(e[0].change_direct, None);
     }
 
     #[test]
