@@ -42,6 +42,11 @@ pub struct MonitorArgs {
     /// to the loop's own services: each monitor costs every send ~70 ns; for comparisons).
     #[arg(long, value_enum, default_value_t = Feed::Tap)]
     pub feed: Feed,
+    /// Niceness (0–19). A monitor is an observer: when it competes with the loop's
+    /// processes for a CPU (spinning loops, 2 cores) it should wait, not preempt them.
+    /// It loses samples instead (counted); on an idle CPU it runs as fast as ever.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(0..=19))]
+    pub nice: i32,
     /// Create this file once subscribed (used by `hilo run`).
     #[arg(long, value_name = "PATH", hide = true)]
     pub ready_file: Option<PathBuf>,
@@ -72,6 +77,14 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         )));
     }
     signals::install();
+    // SAFETY: setpriority on our own process; failure only leaves the niceness as is.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, args.nice) } != 0 {
+        eprintln!(
+            "monitor: warning: cannot set niceness {}: {}",
+            args.nice,
+            std::io::Error::last_os_error()
+        );
+    }
     let comment = format!(
         "hilo monitor, session `{}`, scenario `{}`",
         common.session, sc.name

@@ -78,14 +78,32 @@ pub struct Live {
     rec: Option<Recorder>,
     hlog: Option<HlogWriter>,
     interval_start: u64,
+    period: Duration,
+    poll_max: Duration,
     /// Gaps seen in any stream (state, torque, telemetry), and samples missing in them.
     pub gaps: u64,
     pub gap_samples: u64,
     _sess: Session,
 }
 
+/// The poll period after a poll that took `drained` of a queue of `capacity`.
+fn next_period(period: Duration, drained: usize, capacity: usize, max: Duration) -> Duration {
+    if drained * 2 > capacity {
+        (period / 2).max(POLL_MIN)
+    } else if drained * 8 < capacity {
+        (period * 2).min(max)
+    } else {
+        period
+    }
+}
+
 /// Interval of the latency histograms ("last second" and `--hlog`).
 const INTERVAL_NS: u64 = 1_000_000_000;
+/// Bounds of the poll period: 10 ms keeps a live view fluid; while recording, 5 ms
+/// (the queue then lasts 5× longer than the wait even in a spinning lockstep loop).
+const POLL_MIN: Duration = Duration::from_micros(250);
+const POLL_MAX: Duration = Duration::from_millis(10);
+const POLL_MAX_RECORDING: Duration = Duration::from_millis(5);
 
 impl Live {
     pub fn open(session_name: &str, out: &Outputs, comment: &str) -> Result<Live> {
@@ -125,7 +143,14 @@ impl Live {
             std::fs::write(p, b"ready\n")
                 .map_err(|e| HiloError::Io(format!("{}: {e}", p.display())))?;
         }
+        let recording = out.record.is_some() || out.hlog.is_some();
         Ok(Live {
+            period: POLL_MIN * 4,
+            poll_max: if recording {
+                POLL_MAX_RECORDING
+            } else {
+                POLL_MAX
+            },
             ports,
             model: Model::default(),
             rec,
@@ -137,13 +162,21 @@ impl Live {
         })
     }
 
-    /// How long to sleep between polls: short while every sample must be kept.
+    /// How long to sleep before the next poll (adapted by `poll` to the loop's rate).
     pub fn poll_period(&self) -> Duration {
-        if self.rec.is_some() || self.hlog.is_some() {
-            Duration::from_micros(500)
-        } else {
-            Duration::from_millis(2)
-        }
+        self.period
+    }
+
+    /// Poll as seldom as the queue allows: each wake-up of a monitor takes a CPU from
+    /// the loop for a moment on a 2-core machine, and 16 monitors waking every 2 ms
+    /// were measurable in the loop's p99. Aim at draining the queue a quarter full:
+    /// sooner when a poll found it more than half full, later below an eighth.
+    fn adapt_period(&mut self, drained: usize) {
+        let capacity = match self.ports.feed {
+            LoopPorts::Tap(_) => MONITOR_FEED_BUFFER,
+            LoopPorts::Direct { .. } => MONITOR_BUFFER,
+        };
+        self.period = next_period(self.period, drained, capacity, self.poll_max);
     }
 
     pub fn recording(&self) -> bool {
@@ -190,9 +223,12 @@ impl Live {
         }
         // Order matters for stamping: a cycle's torque is published before its telemetry.
         let mut holes = Holes::default();
+        // Entries taken from the fullest queue: batches (tap) or messages (direct).
+        let mut queued = 0usize;
         match &self.ports.feed {
             LoopPorts::Tap(feed) => {
                 while let Ok(Some(b)) = feed.receive() {
+                    queued += 1;
                     for m in b.states() {
                         Self::take_state(&mut self.model, &mut self.rec, &mut holes, m, now)?;
                     }
@@ -218,8 +254,10 @@ impl Live {
                 while let Ok(Some(s)) = telemetry.receive() {
                     Self::take_telemetry(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
                 }
+                queued = *holes.drained.iter().max().unwrap_or(&0) as usize;
             }
         }
+        self.adapt_period(queued);
         let [ds, dt, dm] = holes.drained;
         for (run, seq, missing) in std::mem::take(&mut holes.state) {
             self.gap("state", run, seq, missing, ds, now)?;
@@ -350,5 +388,36 @@ impl Live {
             ])?;
         }
         Ok(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_poll_period_follows_the_queue_fill() {
+        let ms = Duration::from_millis;
+        // A nearly empty queue: wait longer, up to the bound.
+        assert_eq!(next_period(ms(2), 3, 128, POLL_MAX), ms(4));
+        assert_eq!(next_period(ms(8), 0, 128, POLL_MAX), POLL_MAX);
+        assert_eq!(
+            next_period(ms(4), 0, 128, POLL_MAX_RECORDING),
+            POLL_MAX_RECORDING
+        );
+        // More than half full: poll twice as often, down to the bound.
+        assert_eq!(next_period(ms(4), 65, 128, POLL_MAX), ms(2));
+        assert_eq!(next_period(POLL_MIN, 128, 128, POLL_MAX), POLL_MIN);
+        // In between: keep the period.
+        assert_eq!(next_period(ms(4), 32, 128, POLL_MAX), ms(4));
+        // A steady stream settles where a poll takes an eighth to a half of the queue:
+        // 300 k cycles/s in batches of 64 = 4.7 k batches/s.
+        let mut p = ms(1);
+        for _ in 0..20 {
+            let drained = (4_700.0 * p.as_secs_f64()) as usize;
+            p = next_period(p, drained, 128, POLL_MAX);
+        }
+        let drained = (4_700.0 * p.as_secs_f64()) as usize;
+        assert!((16..=64).contains(&drained), "{p:?} drains {drained}");
     }
 }

@@ -9,7 +9,7 @@
 //! 2.2 µs to 4.4 µs, docs/monitor.md). With the tap, `state` and `torque` have one
 //! subscriber each (controller, plant) and `telemetry` one (this thread) however many
 //! monitors attach; the hot loop pays one ring push per message (tens of ns), and the
-//! fan-out is paid once per batch of 32 cycles, on another thread.
+//! fan-out is paid once per batch of 64 cycles, on another thread.
 //!
 //! The loop never waits for the tap: when the ring is full (the tap thread stalled for
 //! longer than the ring lasts) the message is dropped and counted, and the monitors see
@@ -32,13 +32,17 @@ use shared::messages::{
 };
 use shared::session::{self, Pub, Session, Sub, MONITOR_BUFFER};
 
-/// Ring slots: 16 Ki messages ≈ 27 ms of a spinning lockstep loop (300 k cycles/s, two
-/// messages a cycle), 8 s at 1 kHz; longer than the VM's ~100 ms stalls only at low rates.
-const RING_CAPACITY: usize = 1 << 14;
-/// How often the tap thread drains the ring: bounds what a live view lags behind.
-const DRAIN_PERIOD: Duration = Duration::from_millis(1);
+/// Ring slots: 32 Ki messages ≈ 55 ms of a spinning lockstep loop (300 k cycles/s, two
+/// messages a cycle), 16 s at 1 kHz; longer than the VM's ~100 ms stalls only at low rates.
+const RING_CAPACITY: usize = 1 << 15;
+/// How often the tap thread drains the ring: bounds what a live view lags behind, and
+/// is how often it takes a CPU from the loop on a 2-core machine.
+const DRAIN_PERIOD: Duration = Duration::from_millis(2);
 /// How often late joiners' latched samples are refreshed (connections updated).
 const LATCH_PERIOD_NS: u64 = 10_000_000;
+/// Niceness of the tap thread: it serves the monitors, so it waits when the CPU is
+/// contended (spinning loops without SCHED_FIFO), like they do.
+const TAP_NICE: i32 = 10;
 /// At the end of a run, wait at most this long for the last cycle's telemetry.
 const FINAL_TELEMETRY_WAIT_NS: u64 = 200_000_000;
 
@@ -73,14 +77,20 @@ impl Tap {
         let name = session_name.to_string();
         let thread = std::thread::Builder::new()
             .name("plant-tap".into())
-            .spawn(move || match Relay::open(&name, info) {
-                Ok(relay) => {
-                    let _ = ready_tx.send(Ok(()));
-                    relay.run(rx)
-                }
-                Err(e) => {
-                    let _ = ready_tx.send(Err(e));
-                    TapStats::default()
+            .spawn(move || {
+                // Like a monitor (`monitor --nice`), the tap yields a contended CPU to
+                // the loop. On Linux this sets the niceness of this thread only.
+                // SAFETY: setpriority on ourselves; failure leaves the niceness as is.
+                unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, TAP_NICE) };
+                match Relay::open(&name, info) {
+                    Ok(relay) => {
+                        let _ = ready_tx.send(Ok(()));
+                        relay.run(rx)
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                        TapStats::default()
+                    }
                 }
             })
             .map_err(|e| HiloError::Io(format!("cannot start the monitor tap thread: {e}")))?;

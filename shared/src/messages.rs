@@ -97,10 +97,10 @@ pub struct TelemetryMsg {
     pub compute_ns: u64,
 }
 
-/// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~10 k
+/// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~5 k
 /// batches/s, so fanning out to 16 monitors costs the plant's tap thread a few % of a
 /// core instead of costing the loop ~70 ns per monitor per message.
-pub const MONITOR_BATCH: usize = 32;
+pub const MONITOR_BATCH: usize = 64;
 
 /// Plant (tap thread) → monitors: the loop's messages in the order the plant took them,
 /// copied off the hot path (`hilo/<session>/monitor`, see plant/src/tap.rs). The state

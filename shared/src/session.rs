@@ -28,10 +28,13 @@ pub type Listen = Listener<Svc>;
 pub const MONITOR_BUFFER: usize = 1024;
 /// Enough subscribers for the controller plus 16 monitors plus a spare.
 const MAX_SUBSCRIBERS: usize = 24;
-/// Batches a monitor may queue on `hilo/<session>/monitor`: 64 × 32 = 2048 cycles, 7 ms
-/// of a spinning lockstep loop, 2 s at 1 kHz. Shared memory ≈ 20 KB × 64 × subscribers.
-pub const MONITOR_FEED_BUFFER: usize = 64;
-const MONITOR_FEED_SUBSCRIBERS: usize = 20;
+/// Batches a monitor may queue on `hilo/<session>/monitor`: 128 × 64 = 8192 cycles,
+/// 27 ms of a spinning lockstep loop, 8 s at 1 kHz — deep enough that a monitor need
+/// wake only every few ms (each wake-up of a monitor on a 2-core machine preempts a
+/// loop process). Shared memory: 37 KB × 130 × subscribers ≈ 80 MB, touched as used.
+pub const MONITOR_FEED_BUFFER: usize = 128;
+/// 16 monitors and a spare.
+const MONITOR_FEED_SUBSCRIBERS: usize = 17;
 /// A restarted process may meet its dead predecessor's port before clean-up.
 const MAX_PUBLISHERS: usize = 4;
 const MAX_NODES: usize = 48;

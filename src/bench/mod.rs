@@ -604,6 +604,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
             .map(|c| c.scenario.clone())
             .unwrap_or_default();
         rep.targets = report::targets(&rep.ratios, &rep.cells, rep.soak.as_deref(), &reference);
+        rep.monitor_effect = report::monitor_effect(&rep.cells);
         if let Some(j) = &a.json {
             let json = serde_json::to_string_pretty(&rep).map_err(|e| e.to_string())? + "\n";
             std::fs::write(j, json).map_err(|e| format!("{}: {e}", j.display()))?;

@@ -110,6 +110,12 @@ pub struct MonitorEffect {
     pub p99_mon16_direct_ns: Option<u64>,
     #[serde(default)]
     pub change_direct: Option<f64>,
+    /// Messages the plant's tap dropped in the 16-monitor cell (its thread starved: the
+    /// monitors saw little, so they cost the loop little), and the cell's cycles.
+    #[serde(default)]
+    pub mon16_feed_dropped: u64,
+    #[serde(default)]
+    pub mon16_cycles: u64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -266,6 +272,8 @@ pub fn monitor_effect(cells: &[CellResult]) -> Vec<MonitorEffect> {
                     change: b as f64 / a as f64 - 1.0,
                     p99_mon16_direct_ns: d,
                     change_direct: d.map(|d| d as f64 / a as f64 - 1.0),
+                    mon16_feed_dropped: c16.monitor_feed_dropped,
+                    mon16_cycles: c16.cycles,
                 });
             }
         }
@@ -406,6 +414,14 @@ pub fn targets(
                         c * 100.0
                     ),
                     _ => String::new(),
+                } + &if m.mon16_feed_dropped > 0 {
+                    format!(
+                        "; the tap was starved there (two SCHED_FIFO spinners on two CPUs) and dropped {} of {} messages: the monitors saw little of the run",
+                        m.mon16_feed_dropped,
+                        2 * m.mon16_cycles
+                    )
+                } else {
+                    String::new()
                 },
                 w.group,
                 w.change * 100.0,
@@ -583,20 +599,27 @@ pub fn markdown(r: &BenchReport) -> String {
             m,
             "Monitors read the plant's tap (`hilo/<session>/monitor`, the default); the \
              `direct` columns are the same-run baseline with 16 monitors subscribed to the \
-             loop's own services (`monitor --feed direct`).\n"
+             loop's own services (`monitor --feed direct`). `tap dropped`: messages the tap \
+             could not take in the 16-monitor cell because its thread got no CPU (the monitors \
+             then saw that much less of the run, and cost that much less).\n"
         );
         let _ = writeln!(
             m,
-            "| cell (mon0) | p99, 0 monitors | p99, 16 monitors | change | p99, 16 direct | change, direct |\n|---|---|---|---|---|---|"
+            "| cell (mon0) | p99, 0 monitors | p99, 16 monitors | change | tap dropped | p99, 16 direct | change, direct |\n|---|---|---|---|---|---|---|"
         );
         for e in &r.monitor_effect {
             let _ = writeln!(
                 m,
-                "| {} | {} | {} | {:+.1} % | {} | {} |",
+                "| {} | {} | {} | {:+.1} % | {} | {} | {} |",
                 e.group,
                 fmt_ns(e.p99_mon0_ns),
                 fmt_ns(e.p99_mon16_ns),
                 e.change * 100.0,
+                if e.mon16_feed_dropped > 0 {
+                    format!("{} of {}", e.mon16_feed_dropped, 2 * e.mon16_cycles)
+                } else {
+                    "0".into()
+                },
                 e.p99_mon16_direct_ns.map_or("—".into(), fmt_ns),
                 e.change_direct
                     .map_or("—".into(), |c| format!("{:+.1} %", c * 100.0))
