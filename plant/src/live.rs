@@ -180,7 +180,7 @@ where
 
     let mut q = Vec4::from(sc.q0);
     let mut qd = Vec4::from(sc.qd0);
-    let mut fb = Fallback::new(sc.fallback.clone());
+    let mut fb = Fallback::new(sc.fallback.clone(), dt);
     let force = ForceProfile::new(&sc.external_force);
     let mut h = Hists::default();
     let mut c = Counters::default();
