@@ -188,9 +188,27 @@ fn stop_all(roles: &mut [Role], grace: Duration) {
     }
 }
 
-fn read_report<T: serde::de::DeserializeOwned + Default>(p: &Path) -> Option<T> {
-    let text = std::fs::read_to_string(p).ok()?;
-    serde_json::from_str(&text).ok()
+fn read_report<T: serde::de::DeserializeOwned>(p: &Path) -> std::result::Result<T, String> {
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// A role's report the summary cannot do without; if it is missing or unreadable the
+/// run fails (unless it was interrupted, or failed already) and its figures stay zero.
+fn required_report<T: serde::de::DeserializeOwned + Default>(
+    role: &Role,
+    failure: &mut Option<String>,
+    interrupted: bool,
+) -> T {
+    match read_report(&role.report) {
+        Ok(r) => r,
+        Err(e) => {
+            if failure.is_none() && !interrupted {
+                *failure = Some(format!("no usable {} report ({e})", role.name));
+            }
+            T::default()
+        }
+    }
 }
 
 pub fn run(args: &RunArgs) -> i32 {
@@ -367,11 +385,14 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     // Whatever happened, leave the session clean for the next run.
     let _ = cleanup_dead_nodes(&cfg);
 
-    let plant: PlantReport = read_report(&roles[0].report).unwrap_or_default();
-    let ctrl: ControllerReport = read_report(&roles[1].report).unwrap_or_default();
+    // The figures come from the roles' reports: a run whose plant or controller report
+    // cannot be read has no figures, and must not pass its [expect] table on zeros.
+    let plant: PlantReport = required_report(&roles[0], &mut failure, interrupted);
+    let ctrl: ControllerReport = required_report(&roles[1], &mut failure, interrupted);
+    // A monitor that was quit or killed leaves no report: its counts are only missing.
     let mon: MonitorReport = roles
         .get(2)
-        .and_then(|r| read_report(&r.report))
+        .and_then(|r| read_report(&r.report).ok())
         .unwrap_or_default();
     if tui {
         for name in ["plant", "controller"] {
@@ -531,7 +552,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
         second.session
     );
     let code = run_inner(&second)?;
-    let s: Option<RunSummary> = read_report(&path);
+    let s: Option<RunSummary> = read_report(&path).ok();
     let _ = std::fs::remove_dir_all(&dir);
     match s {
         Some(s) if code == 0 => Ok(s.manipulability.mean),

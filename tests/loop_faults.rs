@@ -134,3 +134,73 @@ fn bad_command_line_values_are_refused_before_anything_starts() {
         assert!(err.contains(want), "{args:?}: {err}");
     }
 }
+
+/// A controller that destabilises the sampled loop (K_D·T = 10) with no torque limit to
+/// speak of: the state diverges to ±Inf/NaN, the controller refuses it, the plant
+/// rejects the non-finite torques. The run must say so — the rejected torques counted
+/// in the summary and its `[expect]` failing (exit 3) — even though the final state
+/// (NaN) is not a JSON number: before, the plant's report failed to parse and the
+/// summary read as zeros, which passed `rejected_torques == 0`.
+#[test]
+fn a_run_that_blows_up_is_reported_not_hidden() {
+    let s = session("blowup");
+    let dir = tmpdir("blowup");
+    let sc = dir.join("unstable.toml");
+    std::fs::write(
+        &sc,
+        r#"name = "unstable"
+[robot]
+name = "planar4"
+[run]
+rate_hz = 1000.0
+duration_s = 0.5
+[controller]
+kind = "fl-pd"
+kp = 1e7
+kd = 1e4
+[trajectory]
+kind = "joint-cosine"
+offset = [0.3, 0.4, -0.5, 0.2]
+amplitude = [0.1, 0.1, 0.1, 0.1]
+omega = [1.0, 1.0, 1.0, 1.0]
+[fallback]
+torque_limit = [1e308, 1e308, 1e308, 1e308]
+[expect]
+checks = ["rejected_torques == 0"]
+"#,
+    )
+    .unwrap();
+    let sum = dir.join("summary.json");
+    let out = run(
+        &[
+            "run",
+            sc.to_str().unwrap(),
+            "--headless",
+            "--session",
+            &s,
+            "--summary",
+            sum.to_str().unwrap(),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(out.status.code(), Some(3), "{}", describe(&out));
+    let sm = summary(&sum);
+    assert_eq!(sm["cycles"], 500, "{sm}");
+    assert!(sm["failure"].is_null(), "{sm}");
+    let rejected = sm["rejected_torques"].as_u64().unwrap();
+    assert!(rejected > 100, "{sm}");
+    assert!(sm["fallback_cycles"].as_u64().unwrap() >= rejected, "{sm}");
+    // The diverged final state is written as null (NaN), not dropped.
+    assert!(
+        sm["final_q"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|v| v.is_null() || v.as_f64().is_some_and(|x| x.abs() > 1e6)),
+        "{sm}"
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("FAIL rejected_torques == 0"), "{text}");
+    remove_session_files(&s);
+    let _ = std::fs::remove_dir_all(&dir);
+}

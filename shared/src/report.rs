@@ -35,7 +35,9 @@ pub struct PlantReport {
     /// cycles / loop_s is the loop's throughput without the wait for a controller.
     #[serde(default)]
     pub loop_s: f64,
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub final_q: [f64; 4],
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub final_qd: [f64; 4],
     pub round_trip_ns: Summary,
     pub transport_out_ns: Summary,
@@ -160,6 +162,7 @@ pub struct RunSummary {
     /// Cycles the controller's law refused (see `ControllerReport::update_errors`).
     #[serde(default)]
     pub update_errors: u64,
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub final_q: [f64; 4],
     pub interrupted: bool,
     /// Set when a role failed; names it and says why.
@@ -170,9 +173,44 @@ pub struct RunSummary {
 }
 
 /// Write any report as pretty JSON (atomically: temp file then rename).
+/// A state that diverged has NaN/±Inf in it, which JSON cannot hold: serde_json writes
+/// them as `null`. Read `null` back as NaN, so the report of a run that blew up still
+/// reads (and says so) instead of failing to parse and reading as an empty report.
+pub mod nan_as_null {
+    use serde::{Deserialize, Deserializer};
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 4], D::Error> {
+        let v: [Option<f64>; 4] = Deserialize::deserialize(d)?;
+        Ok(v.map(|x| x.unwrap_or(f64::NAN)))
+    }
+}
+
 pub fn write_json<T: Serialize>(path: &std::path::Path, value: &T) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, text + "\n")?;
     std::fs::rename(&tmp, path)
+}
+
+#[cfg(test)]
+mod nan_tests {
+    use super::*;
+
+    #[test]
+    fn a_report_with_a_diverged_state_reads_back() {
+        let r = PlantReport {
+            cycles: 42,
+            rejected_torques: 7,
+            final_q: [f64::NAN, 1.0, f64::INFINITY, -2.0],
+            final_qd: [f64::NAN; 4],
+            ..Default::default()
+        };
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(text.contains("null"), "{text}");
+        let back: PlantReport = serde_json::from_str(&text).unwrap();
+        assert_eq!((back.cycles, back.rejected_torques), (42, 7));
+        assert!(back.final_q[0].is_nan() && back.final_q[2].is_nan());
+        assert_eq!((back.final_q[1], back.final_q[3]), (1.0, -2.0));
+        assert!(back.final_qd.iter().all(|x| x.is_nan()));
+    }
 }
