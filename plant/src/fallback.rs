@@ -212,7 +212,10 @@ mod tests {
         // The same damping without the cap (a period so short the cap never binds,
         // held over the real one) diverges: the test can tell the two apart.
         let (_, uncapped) = coast(&model, &mut Fallback::new(cfg(2.0), 1e-9), period);
-        assert!(uncapped.is_nan() || uncapped >= 1.0, "uncapped |q̇| after 1 s: {uncapped}");
+        assert!(
+            uncapped.is_nan() || uncapped >= 1.0,
+            "uncapped |q̇| after 1 s: {uncapped}"
+        );
     }
 
     #[test]
