@@ -5,7 +5,7 @@
 use shared::error::{HiloError, Result};
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
-use shared::scenario::{ControllerKind, Scenario, TrajectoryConfig};
+use shared::scenario::{AdaptationConfig, ControllerKind, Scenario, TrajectoryConfig};
 
 use crate::adaptive_joint::AdaptiveJoint;
 use crate::adaptive_task::AdaptiveTask;
@@ -42,73 +42,84 @@ pub trait LawVisitor {
 pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Result<V::Out> {
     let c = &sc.controller;
     let joint = JointTrajectory::from_config(&sc.trajectory, sc.q0);
-    let missing = |what: &str| {
-        HiloError::config(
-            &sc.file,
-            "controller",
-            format!("controller `{}` needs {what}", c.kind.as_str()),
-        )
+    let missing = |what: &str| needs(sc, what);
+    // The adaptive laws need their [adaptation]; fl-pd and impedance have none.
+    let adaptation = match c.kind {
+        ControllerKind::AdaptiveJoint | ControllerKind::AdaptiveTask => Some(
+            c.adaptation
+                .as_ref()
+                .ok_or_else(|| missing("[adaptation]"))?,
+        ),
+        _ => None,
     };
     match (&sc.robot, c.kind) {
-        (RobotParams::Planar4(p), kind) => {
+        (RobotParams::Planar4(p), ControllerKind::FlPd | ControllerKind::AdaptiveJoint) => Ok(
+            joint_space_law(sc, Planar4::new(p.clone()), joint, adaptation, v),
+        ),
+        (RobotParams::Quanser4(p), ControllerKind::FlPd | ControllerKind::AdaptiveJoint) => Ok(
+            joint_space_law(sc, Quanser4::new(p.clone()), joint, adaptation, v),
+        ),
+        (RobotParams::Planar4(p), ControllerKind::AdaptiveTask) => {
             let m = Planar4::new(p.clone());
-            match kind {
-                ControllerKind::FlPd => Ok(v.visit(m.clone(), FlPd::new(m, c.kp, c.kd, joint))),
-                ControllerKind::AdaptiveJoint => {
-                    let ad = c
-                        .adaptation
-                        .as_ref()
-                        .ok_or_else(|| missing("[adaptation]"))?;
-                    Ok(v.visit(m.clone(), AdaptiveJoint::new(m, c.kp, c.kd, ad, joint)))
-                }
-                ControllerKind::AdaptiveTask => {
-                    let ad = c
-                        .adaptation
-                        .as_ref()
-                        .ok_or_else(|| missing("[adaptation]"))?;
-                    let x0 = m.forward_kinematics(&Vec4::from(sc.q0));
-                    let tr = TaskTrajectory::from_config(&sc.trajectory, [x0[0], x0[1]])
-                        .ok_or_else(|| missing("a task-space trajectory"))?;
-                    let mut law = AdaptiveTask::new(
-                        m.clone(),
-                        c.ks,
-                        c.lambda,
-                        c.kx,
-                        SubTaskLaw::from_config(&c.subtask),
-                        ad,
-                        tr,
-                    );
-                    law.set_subtask_enabled(opts.subtask);
-                    Ok(v.visit(m, law))
-                }
-                ControllerKind::Impedance => {
-                    let rm = c
-                        .reference_model
-                        .as_ref()
-                        .ok_or_else(|| missing("a reference model"))?;
-                    let TrajectoryConfig::Point { x } = sc.trajectory else {
-                        return Err(missing("a `point` trajectory (X_eq)"));
-                    };
-                    Ok(v.visit(m.clone(), Impedance::new(m, c.ks, c.lambda, rm, x)))
-                }
-            }
+            let ad = adaptation.ok_or_else(|| missing("[adaptation]"))?;
+            let x0 = m.forward_kinematics(&Vec4::from(sc.q0));
+            let tr = TaskTrajectory::from_config(&sc.trajectory, [x0[0], x0[1]])
+                .ok_or_else(|| missing("a task-space trajectory"))?;
+            let mut law = AdaptiveTask::new(
+                m.clone(),
+                c.ks,
+                c.lambda,
+                c.kx,
+                SubTaskLaw::from_config(&c.subtask),
+                ad,
+                tr,
+            );
+            law.set_subtask_enabled(opts.subtask);
+            Ok(v.visit(m, law))
         }
-        (RobotParams::Quanser4(p), kind) => {
-            let m = Quanser4::new(p.clone());
-            match kind {
-                ControllerKind::FlPd => Ok(v.visit(m.clone(), FlPd::new(m, c.kp, c.kd, joint))),
-                ControllerKind::AdaptiveJoint => {
-                    let ad = c
-                        .adaptation
-                        .as_ref()
-                        .ok_or_else(|| missing("[adaptation]"))?;
-                    Ok(v.visit(m.clone(), AdaptiveJoint::new(m, c.kp, c.kd, ad, joint)))
-                }
-                // The scenario validation rejects these (the arm is not redundant).
-                ControllerKind::AdaptiveTask | ControllerKind::Impedance => {
-                    Err(missing("the redundant planar4 arm"))
-                }
-            }
+        (RobotParams::Planar4(p), ControllerKind::Impedance) => {
+            let m = Planar4::new(p.clone());
+            let rm = c
+                .reference_model
+                .as_ref()
+                .ok_or_else(|| missing("a reference model"))?;
+            let TrajectoryConfig::Point { x } = sc.trajectory else {
+                return Err(missing("a `point` trajectory (X_eq)"));
+            };
+            Ok(v.visit(m.clone(), Impedance::new(m, c.ks, c.lambda, rm, x)))
         }
+        // The scenario validation rejects these (the arm is not redundant).
+        (RobotParams::Quanser4(_), ControllerKind::AdaptiveTask | ControllerKind::Impedance) => {
+            Err(missing("the redundant planar4 arm"))
+        }
+    }
+}
+
+/// The configuration error "controller `kind` needs `what`".
+fn needs(sc: &Scenario, what: &str) -> HiloError {
+    HiloError::config(
+        &sc.file,
+        "controller",
+        format!("controller `{}` needs {what}", sc.controller.kind.as_str()),
+    )
+}
+
+/// The joint-space laws, which every robot supports: adaptive-joint when given its
+/// adaptation settings, fl-pd otherwise.
+fn joint_space_law<V, R, const TD: usize, const NP: usize>(
+    sc: &Scenario,
+    m: R,
+    joint: JointTrajectory,
+    adaptation: Option<&AdaptationConfig>,
+    v: V,
+) -> V::Out
+where
+    V: LawVisitor,
+    R: RobotModel<TD, NP> + Clone,
+{
+    let c = &sc.controller;
+    match adaptation {
+        Some(ad) => v.visit(m.clone(), AdaptiveJoint::new(m, c.kp, c.kd, ad, joint)),
+        None => v.visit(m.clone(), FlPd::new(m, c.kp, c.kd, joint)),
     }
 }
