@@ -77,13 +77,9 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         )));
     }
     signals::install();
-    // SAFETY: setpriority on our own process; failure only leaves the niceness as is.
-    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, args.nice) } != 0 {
-        eprintln!(
-            "monitor: warning: cannot set niceness {}: {}",
-            args.nice,
-            std::io::Error::last_os_error()
-        );
+    // Before any other thread starts, so they all inherit it.
+    if let Err(e) = shared::realtime::set_nice(args.nice) {
+        eprintln!("monitor: warning: {e}");
     }
     let comment = format!(
         "hilo monitor, session `{}`, scenario `{}`",

@@ -210,8 +210,9 @@ where
     state.run_id = run_id;
     let mut seq: u64 = 0;
     let mut waiting_logged = false;
-    // (seq, controller, τ) of the last accepted answer: recognises benign repeats.
-    let mut accepted: Option<(u64, u64, [f64; 4])> = None;
+    // The last answer taken (this cycle's, once `answer` is set): recognises benign
+    // repeats, and goes to the monitors with its cycle.
+    let mut accepted: Option<TorqueMsg> = None;
     let mut controller_silent = false;
     let mut last_answer_ns = now_ns();
     let mut in_fallback_logged = false;
@@ -266,7 +267,6 @@ where
             t_k + deadline
         };
         let mut answer: Option<std::result::Result<Vec4, Fault>> = None;
-        let mut taken: Option<TorqueMsg> = None;
         let mut last_send = state.t_pub_ns;
         prev_rtt = 0;
         loop {
@@ -276,8 +276,8 @@ where
                 // A controller answers a re-sent state again from its cache: the same
                 // torque from the same controller is a benign repeat, not a second answer.
                 if t.run_id == run_id
-                    && accepted.is_some_and(|(aseq, actl, atau)| {
-                        aseq == t.seq && actl == t.controller_id && atau == t.tau
+                    && accepted.is_some_and(|a| {
+                        a.seq == t.seq && a.controller_id == t.controller_id && a.tau == t.tau
                     })
                 {
                     c.repeats += 1;
@@ -297,8 +297,7 @@ where
                     tap.torque(&t);
                     continue;
                 }
-                accepted = Some((t.seq, t.controller_id, t.tau));
-                taken = Some(t);
+                accepted = Some(t);
                 // The answer to this cycle: measure every stage of its round trip.
                 prev_rtt = a.saturating_sub(t.t_state_pub_ns);
                 h.round_trip.record(prev_rtt);
@@ -358,7 +357,7 @@ where
         // The monitors get the state as it was answered (not its re-sends), then the
         // torque that answered it.
         tap.state(&state);
-        if let Some(t) = &taken {
+        if let (Some(_), Some(t)) = (&answer, &accepted) {
             tap.torque(t);
         }
         if seq == 0 {

@@ -79,9 +79,8 @@ impl Tap {
             .name("plant-tap".into())
             .spawn(move || {
                 // Like a monitor (`monitor --nice`), the tap yields a contended CPU to
-                // the loop. On Linux this sets the niceness of this thread only.
-                // SAFETY: setpriority on ourselves; failure leaves the niceness as is.
-                unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, TAP_NICE) };
+                // the loop; a failure only leaves it at the plant's niceness.
+                let _ = shared::realtime::set_nice(TAP_NICE);
                 match Relay::open(&name, info) {
                     Ok(relay) => {
                         let _ = ready_tx.send(Ok(()));

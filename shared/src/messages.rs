@@ -375,6 +375,12 @@ mod tests {
         assert_eq!(std::mem::size_of::<TorqueMsg>(), 88);
         assert_eq!(std::mem::size_of::<PlantInfoMsg>(), 264);
         assert_eq!(std::mem::size_of::<StatsMsg>(), 48 + 6 * 56);
+        assert_eq!(std::mem::size_of::<TelemetryMsg>(), 312);
+        assert_eq!(
+            std::mem::size_of::<MonitorBatch>(),
+            16 + MONITOR_BATCH * (176 + 88 + 312)
+        );
+        assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v1 holds 64 cycles");
     }
 
     #[test]

@@ -39,6 +39,20 @@ pub fn set_fifo(prio: i32) -> Result<(), String> {
     Ok(())
 }
 
+/// Set the niceness of the calling thread (Linux: `setpriority` on thread id 0 applies
+/// to this thread only, and threads it starts inherit it). Observers — monitors, the
+/// plant's monitor tap — use it to yield a contended CPU to the loop.
+pub fn set_nice(nice: i32) -> Result<(), String> {
+    // SAFETY: setpriority has no memory-safety preconditions.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, nice) } != 0 {
+        return Err(format!(
+            "cannot set niceness {nice}: {}",
+            std::io::Error::last_os_error()
+        ));
+    }
+    Ok(())
+}
+
 /// Lock current and future pages in RAM (no page faults in the loop).
 pub fn lock_memory() -> Result<(), String> {
     // SAFETY: mlockall has no memory-safety preconditions.
