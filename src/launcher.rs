@@ -403,7 +403,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     }
     let _ = std::fs::remove_dir_all(&dir);
 
-    let summary = RunSummary {
+    let mut summary = RunSummary {
         scenario: sc.name.clone(),
         robot: sc.robot.kind().as_str().to_string(),
         controller: sc.controller.kind.as_str().to_string(),
@@ -450,7 +450,6 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         update_errors: ctrl.update_errors,
         expectations: Vec::new(),
     };
-    let mut summary = summary;
     if sc.controller.compare_without_subtask && !args.no_subtask && failure.is_none() {
         match compare_without_subtask(args, &common.session) {
             Ok(mean) => {
