@@ -72,16 +72,9 @@ fn nan_inf_and_huge_torques_are_rejected_and_counted() {
         }
         last_good_seen = !is_bad;
         let now = shared::clock::now_ns();
-        let msg = TorqueMsg {
-            seq: x.seq,
-            run_id: x.run_id,
-            t_state_pub_ns: x.t_pub_ns,
-            t_recv_ns: now,
-            t_compute_start_ns: now,
-            t_compute_end_ns: now,
-            tau,
-            controller_id: 1,
-        };
+        let mut msg = TorqueMsg::answering(&x, 1);
+        (msg.t_recv_ns, msg.t_compute_start_ns, msg.t_compute_end_ns) = (now, now, now);
+        msg.set_tau(&tau);
         session::send(&tq, msg).unwrap();
     }
     let out = plant.wait_with_output().unwrap();

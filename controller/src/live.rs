@@ -1,24 +1,26 @@
-//! The live controller: wait for a state, compute τ, publish it with the timestamps
-//! of DESIGN.md §5, publish telemetry, and keep the figures of the run.
+//! The live controller: wait for a state, compute τ, publish it with its timestamps
+//! (receive r_k, compute c0_k..c1_k), publish telemetry, and keep the figures of the
+//! run. What a received state calls for (a new run, an answer, a re-send from the
+//! cache, the end) is decided by hilo-wire's [`ControllerCycle`].
 
 use std::time::Duration;
 
+use hilo_wire::cycle::{ControllerCycle, Event};
+use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
+use hilo_wire::WireError;
 use nalgebra::SVector;
 use shared::args::{CommonArgs, WaitMode};
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
-use shared::messages::{
-    flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, MAX_PARAMS,
-};
-use shared::model::{RobotModel, Vec4};
+use shared::model::{RobotModel, Vec4, NDOF};
 use shared::report::{write_json, ControllerReport, Estimates};
 use shared::scenario::Scenario;
-use shared::session::{self, Listen, Notif, Pub, Session, Sub};
 use shared::signals;
 
 use crate::build::{with_law, BuildOptions, LawVisitor};
-use crate::law::{ControlLaw, LawInput};
+use crate::law::{ControlError, ControlLaw, LawInput};
 use crate::tracking::{RunMeans, TrackingWindow};
 
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -55,8 +57,8 @@ fn last_published_estimate(session: &str) -> Result<Option<Vec<f64>>> {
     let until = now_ns() + 500_000_000;
     while now_ns() < until {
         if let Ok(Some(t)) = sub.receive() {
-            let n = (t.n_theta as usize).min(t.theta_hat.len());
-            return Ok((n > 0).then(|| t.theta_hat[..n].to_vec()));
+            let th = t.theta_hat();
+            return Ok((!th.is_empty()).then(|| th.to_vec()));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -129,23 +131,14 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
         torque: session::publisher(&torque_svc, &n("torque"))?,
         telemetry: session::publisher(&tel_svc, &n("telemetry"))?,
         stats: session::publisher(&stats_svc, &n("stats"))?,
-        torque_notify: torque_ev
-            .notifier_builder()
-            .create()
-            .map_err(|e| HiloError::ipc(n("torque"), format!("notifier: {e:?}")))?,
+        torque_notify: session::notifier(&torque_ev, &n("torque"))?,
         state_listen: match wait {
-            WaitMode::Event => Some(
-                state_ev
-                    .listener_builder()
-                    .create()
-                    .map_err(|e| HiloError::ipc(n("state"), format!("listener: {e:?}")))?,
-            ),
+            WaitMode::Event => Some(session::listener(&state_ev, &n("state"))?),
             WaitMode::Spin => None,
         },
     })
 }
 
-/// Wait for the newest state sample, or `None` when asked to stop.
 /// What waiting for the plant produced.
 enum Next {
     State(StateMsg),
@@ -155,17 +148,17 @@ enum Next {
     PlantGone,
 }
 
+/// Wait for the newest state sample (`last_rx`: when the last one came, 0 = never).
 fn next_state(ports: &Ports, sess: &Session, last_rx: u64) -> Result<Next> {
     let mut spins: u32 = 0;
     let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
     loop {
         let mut newest: Option<StateMsg> = None;
         // Drain: if we fell behind, answer the newest state, not a stale one.
-        while let Some(s) = ports
-            .state
-            .receive()
-            .map_err(|e| HiloError::ipc("state", format!("receive: {e:?}")))?
-        {
+        while let Some(s) = ports.state.receive().map_err(|source| WireError::Receive {
+            service: "state",
+            source,
+        })? {
             newest = Some(*s);
         }
         if let Some(st) = newest {
@@ -198,9 +191,31 @@ fn next_state(ports: &Ports, sess: &Session, last_rx: u64) -> Result<Next> {
     }
 }
 
+/// The law's calls, in one place: `start` on a new plant run, `update` once a cycle.
+/// (The law has no `start` yet: a new run only re-bases what the loop keeps.)
+fn law_start<L: ControlLaw>(_law: &mut L, _input: &LawInput) {}
+
+#[inline]
+fn law_update<L: ControlLaw>(
+    law: &mut L,
+    input: &LawInput,
+) -> std::result::Result<Vec4, ControlError> {
+    law.update(input)
+}
+
+/// The law's input from a state whose joint count was checked.
+fn law_input(s: &StateMsg) -> LawInput {
+    LawInput {
+        t: s.t_sim,
+        q: Vec4::from_fn(|i, _| s.q[i]),
+        qd: Vec4::from_fn(|i, _| s.qd[i]),
+        f_ext: s.f_ext,
+    }
+}
+
 fn run_with<R, L, const TD: usize, const NP: usize>(
     model: R,
-    mut law: L,
+    law: L,
     sc: &Scenario,
     args: &LiveArgs,
 ) -> Result<()>
@@ -212,190 +227,253 @@ where
     let sess = Session::join(&common.session, "controller")?;
     let ports = open_ports(&sess, common.wait)?;
     shared::realtime::apply("controller", common.cpu, common.fifo, common.mlock);
-    let controller_id = now_ns();
     eprintln!(
         "controller: session `{}`, {} on {}, waiting for the plant",
         sess.name,
         law.name(),
         model.name()
     );
+    let mut c = Controller::new(model, law, sc, sess, ports);
+    let outcome = c.serve(args);
+    let report = c.report();
+    c.write_report(&report, args)?;
+    outcome
+}
 
-    // Everything the loop touches is allocated here.
-    let mut compute = LatencyHistogram::new();
-    // The last 2 s (TrackingWindow falls back to the last half of a shorter run).
-    let window_s = 2.0;
-    let mut tracking = TrackingWindow::new(sc.run.rate_hz, window_s);
-    let mut tel = TelemetryMsg::zeroed();
-    tel.task_dim = TD as u32;
-    let mut stats_msg = StatsMsg::zeroed(role::CONTROLLER);
-    let mut last: Option<TorqueMsg> = None;
-    let mut cycles: u64 = 0;
-    let mut resent: u64 = 0;
-    let mut last_stats = now_ns();
-    let mut run_id: u64 = 0;
-    let mut update_errors: u64 = 0;
-    let mut means = RunMeans::new(sc.run.rate_hz);
+/// One controller run: everything the loop touches, allocated before the first state.
+struct Controller<R, L, const TD: usize, const NP: usize> {
+    model: R,
+    law: L,
+    sess: Session,
+    ports: Ports,
+    cycle: ControllerCycle,
+    compute: LatencyHistogram,
+    tracking: TrackingWindow,
+    means: RunMeans,
+    tel: TelemetryMsg,
+    stats_msg: StatsMsg,
+    cycles: u64,
+    update_errors: u64,
+    last_stats: u64,
+}
 
-    let mut last_rx: u64 = 0;
-    let mut exit_error: Option<HiloError> = None;
-    loop {
-        let s = match next_state(&ports, &sess, last_rx)? {
-            Next::State(s) => s,
-            Next::Stop => break,
-            Next::PlantGone if args.wait_for_plant => {
-                eprintln!("controller: the plant is gone (no state for {} s, no live plant node); waiting for a new one", PLANT_SILENT_NS / 1_000_000_000);
-                last_rx = 0;
-                last = None;
-                continue;
-            }
-            Next::PlantGone => {
-                eprintln!("controller: the plant is gone (no state for {} s, no live plant node); exiting", PLANT_SILENT_NS / 1_000_000_000);
-                exit_error = Some(HiloError::Io("the plant died".into()));
-                break;
-            }
-        };
-        let t_recv = now_ns();
-        last_rx = t_recv;
-        if s.flags & flags::FINAL != 0 {
-            if args.stay {
-                last = None;
-                continue;
-            }
-            break;
+impl<R, L, const TD: usize, const NP: usize> Controller<R, L, TD, NP>
+where
+    R: RobotModel<TD, NP>,
+    L: ControlLaw,
+{
+    fn new(model: R, law: L, sc: &Scenario, sess: Session, ports: Ports) -> Self {
+        let mut tel = TelemetryMsg::zeroed();
+        tel.task_dim = TD as u32;
+        Controller {
+            model,
+            law,
+            sess,
+            ports,
+            cycle: ControllerCycle::new(now_ns()),
+            compute: LatencyHistogram::new(),
+            // The last 2 s (TrackingWindow falls back to the last half of a shorter run).
+            tracking: TrackingWindow::new(sc.run.rate_hz, 2.0),
+            means: RunMeans::new(sc.run.rate_hz),
+            tel,
+            stats_msg: StatsMsg::zeroed(role::CONTROLLER),
+            cycles: 0,
+            update_errors: 0,
+            last_stats: now_ns(),
         }
-        if s.run_id != run_id {
-            if run_id != 0 {
-                eprintln!("controller: a new plant run started; following it");
-            }
-            run_id = s.run_id;
-            last = None;
-        }
-        // The plant re-sends a state while it waits: answer it again, identically.
-        if let Some(prev) = last {
-            if prev.seq == s.seq && prev.run_id == s.run_id {
-                let mut again = prev;
-                again.t_state_pub_ns = s.t_pub_ns;
-                session::send(&ports.torque, again)?;
-                let _ = ports.torque_notify.notify();
-                resent += 1;
-                continue;
-            }
-        }
-        let input = LawInput {
-            t: s.t_sim,
-            q: Vec4::from(s.q),
-            qd: Vec4::from(s.qd),
-            f_ext: s.f_ext,
-        };
+    }
 
+    /// Answer states until the run is over, a stop is asked, or the plant is gone.
+    fn serve(&mut self, args: &LiveArgs) -> Result<()> {
+        let mut last_rx: u64 = 0;
+        loop {
+            let s = match next_state(&self.ports, &self.sess, last_rx)? {
+                Next::State(s) => s,
+                Next::Stop => return Ok(()),
+                Next::PlantGone => {
+                    let secs = PLANT_SILENT_NS / 1_000_000_000;
+                    if !args.wait_for_plant {
+                        eprintln!("controller: the plant is gone (no state for {secs} s, no live plant node); exiting");
+                        return Err(WireError::PeerGone {
+                            session: self.sess.name.clone(),
+                            role: "plant",
+                        }
+                        .into());
+                    }
+                    eprintln!("controller: the plant is gone (no state for {secs} s, no live plant node); waiting for a new one");
+                    last_rx = 0;
+                    self.cycle.plant_gone();
+                    continue;
+                }
+            };
+            let t_recv = now_ns();
+            last_rx = t_recv;
+            match self.cycle.on_state(&s) {
+                Event::Final if args.stay => {}
+                Event::Final => return Ok(()),
+                Event::Resend(t) => self.send_torque(&t)?,
+                Event::NewRun { previous } => {
+                    if previous.is_some() {
+                        eprintln!("controller: a new plant run started; following it");
+                    }
+                    self.check_joints(&s)?;
+                    law_start(&mut self.law, &law_input(&s));
+                    self.answer(&s, t_recv)?;
+                }
+                Event::Compute => {
+                    self.check_joints(&s)?;
+                    self.answer(&s, t_recv)?;
+                }
+            }
+        }
+    }
+
+    /// A state for another robot (joint count) is a configuration error: say which.
+    #[inline]
+    fn check_joints(&self, s: &StateMsg) -> Result<()> {
+        if s.n_joints as usize == NDOF {
+            return Ok(());
+        }
+        Err(WireError::JointCount {
+            service: "state",
+            role: "controller",
+            expected: NDOF,
+            got: s.n_joints as usize,
+        }
+        .into())
+    }
+
+    fn send_torque(&self, t: &TorqueMsg) -> Result<()> {
+        session::send(&self.ports.torque, *t)?;
+        let _ = self.ports.torque_notify.notify();
+        Ok(())
+    }
+
+    /// Compute τ for `s`, send it, then telemetry and the once-a-second stats.
+    fn answer(&mut self, s: &StateMsg, t_recv: u64) -> Result<()> {
+        let input = law_input(s);
         // The performance-critical part, and the only part the compute time covers.
         let c0 = now_ns();
-        let result = law.update(&input);
+        let result = law_update(&mut self.law, &input);
         let c1 = now_ns();
-        let (tau, failed) = match result {
-            Ok(tau) => (tau, false),
+        let tau = match result {
+            Ok(tau) => Some(tau),
             Err(e) => {
                 // No torque for this state. Say so explicitly with a NaN torque, which
                 // the plant rejects and covers with its fallback (silence would stall
                 // a lockstep plant, which waits for every answer).
-                if update_errors == 0 {
+                if self.update_errors == 0 {
                     eprintln!(
                         "controller: no torque for state {} (t = {:.3} s): {e}; the plant's fallback takes over",
                         s.seq, s.t_sim
                     );
                 }
-                update_errors += 1;
-                (Vec4::repeat(f64::NAN), true)
+                self.update_errors += 1;
+                None
             }
         };
-
-        let msg = TorqueMsg {
-            seq: s.seq,
-            run_id: s.run_id,
-            t_state_pub_ns: s.t_pub_ns,
-            t_recv_ns: t_recv,
-            t_compute_start_ns: c0,
-            t_compute_end_ns: c1,
-            tau: tau.into(),
-            controller_id,
-        };
-        session::send(&ports.torque, msg)?;
-        let _ = ports.torque_notify.notify();
-        last = Some(msg);
-        cycles += 1;
-        compute.record(c1 - c0);
-        if failed {
-            continue;
+        let mut msg = self.cycle.answer_for(s, t_recv);
+        msg.t_compute_start_ns = c0;
+        msg.t_compute_end_ns = c1;
+        msg.set_tau(tau.unwrap_or(Vec4::repeat(f64::NAN)).as_slice());
+        self.send_torque(&msg)?;
+        self.cycle.sent(&msg);
+        self.cycles += 1;
+        self.compute.record(c1 - c0);
+        if tau.is_some() {
+            // Telemetry after the torque is out: never delays the plant.
+            self.publish_telemetry(&input, s.seq, c1 - c0);
         }
+        self.send_stats_now_and_then(c1);
+        Ok(())
+    }
 
-        // Telemetry (after the torque is out: never delays the plant).
-        fill_telemetry(&mut tel, &model, &law, &input, s.seq, c1 - c0);
+    fn publish_telemetry(&mut self, input: &LawInput, seq: u64, compute_ns: u64) {
+        fill_telemetry(
+            &mut self.tel,
+            &self.model,
+            &self.law,
+            input,
+            seq,
+            compute_ns,
+        );
+        let tel = &self.tel;
         let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
-        tracking.push(&tel.joint_err, task_err);
-        means.push(
+        let je: [f64; NDOF] = std::array::from_fn(|i| tel.joint_err[i]);
+        self.tracking.push(&je, task_err);
+        self.means.push(
             input.t,
             tel.theta_hat_dot_norm,
             tel.manipulability,
-            law.theta_hat(),
+            self.law.theta_hat(),
         );
-        let _ = session::send(&ports.telemetry, tel);
+        let _ = session::send(&self.ports.telemetry, self.tel);
+    }
 
-        if c1 - last_stats >= 1_000_000_000 {
-            last_stats = c1;
-            stats_msg.t_ns = c1;
-            stats_msg.cycles = cycles;
-            stats_msg.hist[stat::COMPUTE] = compute.summary().into();
-            let _ = session::send(&ports.stats, stats_msg);
+    fn send_stats_now_and_then(&mut self, now: u64) {
+        if now - self.last_stats >= 1_000_000_000 {
+            self.last_stats = now;
+            self.stats_msg.t_ns = now;
+            self.stats_msg.cycles = self.cycles;
+            self.stats_msg.hist[stat::COMPUTE] = self.compute.summary().into();
+            let _ = session::send(&self.ports.stats, self.stats_msg);
         }
     }
 
-    let theta_true: Vec<f64> = model.theta().iter().copied().collect();
-    let theta_hat: Vec<f64> = law.theta_hat().to_vec();
-    let rel_err_final = if theta_hat.len() == theta_true.len() && !theta_hat.is_empty() {
-        let num: f64 = theta_hat
-            .iter()
-            .zip(&theta_true)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let den: f64 = theta_true.iter().map(|b| b * b).sum::<f64>().sqrt();
-        num / den
-    } else {
-        0.0
-    };
-    let report = ControllerReport {
-        controller: law.name().into(),
-        cycles,
-        resent,
-        compute_ns: compute.summary(),
-        tracking: tracking.summary(),
-        estimates: Estimates {
-            theta_true,
-            theta_hat_final: theta_hat,
-            rel_err_final,
-            theta_hat_dot_norm_first_s: means.rate_first_s(),
-            theta_hat_dot_norm_last_s: means.rate_last_s(),
-            theta_hat_norm_max: means.theta_hat_norm_max(),
-        },
-        manipulability_mean: means.manipulability_mean(),
-        update_errors,
-    };
-    eprintln!(
-        "controller: done: {} cycles, compute p50 {} p99 {}, joint RMS error {:.3e} rad over the last {:.1} s",
-        cycles,
-        shared::histogram::fmt_ns(report.compute_ns.p50),
-        shared::histogram::fmt_ns(report.compute_ns.p99),
-        report.tracking.rms_joint_rad,
-        report.tracking.window_s
-    );
-    if let Some(path) = &common.report {
-        write_json(path, &report)
-            .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;
+    fn report(&self) -> ControllerReport {
+        let theta_true: Vec<f64> = self.model.theta().iter().copied().collect();
+        let theta_hat: Vec<f64> = self.law.theta_hat().to_vec();
+        let rel_err_final = relative_error(&theta_hat, &theta_true);
+        ControllerReport {
+            controller: self.law.name().into(),
+            cycles: self.cycles,
+            resent: self.cycle.resent(),
+            compute_ns: self.compute.summary(),
+            tracking: self.tracking.summary(),
+            estimates: Estimates {
+                theta_true,
+                theta_hat_final: theta_hat,
+                rel_err_final,
+                theta_hat_dot_norm_first_s: self.means.rate_first_s(),
+                theta_hat_dot_norm_last_s: self.means.rate_last_s(),
+                theta_hat_norm_max: self.means.theta_hat_norm_max(),
+            },
+            manipulability_mean: self.means.manipulability_mean(),
+            update_errors: self.update_errors,
+        }
     }
-    match exit_error {
-        Some(e) => Err(e),
-        None => Ok(()),
+
+    fn write_report(&self, report: &ControllerReport, args: &LiveArgs) -> Result<()> {
+        eprintln!(
+            "controller: done: {} cycles, compute p50 {} p99 {}, joint RMS error {:.3e} rad over the last {:.1} s",
+            self.cycles,
+            shared::histogram::fmt_ns(report.compute_ns.p50),
+            shared::histogram::fmt_ns(report.compute_ns.p99),
+            report.tracking.rms_joint_rad,
+            report.tracking.window_s
+        );
+        if let Some(path) = &args.common.report {
+            write_json(path, report).map_err(|e| {
+                HiloError::Io(format!("{}: cannot write report: {e}", path.display()))
+            })?;
+        }
+        Ok(())
     }
+}
+
+/// ‖Θ̂ − Θ‖ / ‖Θ‖ (0 when there is nothing to compare).
+fn relative_error(theta_hat: &[f64], theta_true: &[f64]) -> f64 {
+    if theta_hat.len() != theta_true.len() || theta_hat.is_empty() {
+        return 0.0;
+    }
+    let num: f64 = theta_hat
+        .iter()
+        .zip(theta_true)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let den: f64 = theta_true.iter().map(|b| b * b).sum::<f64>().sqrt();
+    num / den
 }
 
 fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
@@ -414,8 +492,7 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel.compute_ns = compute_ns;
     let qd = law.q_des();
     let e = qd - x.q;
-    tel.q_des = qd.into();
-    tel.joint_err = e.into();
+    tel.set_joints(qd.as_slice(), e.as_slice());
     let xe = model.forward_kinematics(&x.q);
     // Task-space laws say what they aim at; for joint-space laws it is h(q_d).
     let xd = law.x_des().unwrap_or_else(|| {
@@ -428,8 +505,6 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
         tel.task_err[i] = xd[i] - xe[i];
     }
     tel.manipulability = shared::model::manipulability(&model.jacobian(&x.q));
-    let th = law.theta_hat();
-    tel.n_theta = th.len().min(MAX_PARAMS) as u32;
-    tel.theta_hat[..tel.n_theta as usize].copy_from_slice(&th[..tel.n_theta as usize]);
+    tel.set_theta_hat(law.theta_hat());
     tel.theta_hat_dot_norm = law.theta_hat_dot_norm();
 }

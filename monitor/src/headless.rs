@@ -1,9 +1,9 @@
 //! Headless monitor: one status line per interval on stderr.
 
+use hilo_wire::messages::{get_str, stat};
 use shared::clock::now_ns;
 use shared::error::Result;
 use shared::histogram::{fmt_ns, Summary};
-use shared::messages::{get_str, stat};
 use shared::signals;
 
 use crate::app::MonitorArgs;
@@ -14,7 +14,7 @@ use crate::model::{Liveness, Model};
 pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<()> {
     let interval_ns = (args.interval * 1e9) as u64;
     let mut next_line = now_ns() + interval_ns;
-    let cfg = shared::session::session_config(&args.common.session)?;
+    let cfg = hilo_wire::session::session_config(&args.common.session)?;
     let mut peers = PeerWatch::default();
     while !signals::stop_requested() {
         live.poll()?;
@@ -23,7 +23,11 @@ pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<()> {
         }
         let now = now_ns();
         if peers.plant_gone(&live.model, now, &cfg) && !(args.wait_for_plant || args.stay) {
-            return Err(shared::HiloError::Io("the plant died".into()));
+            return Err(hilo_wire::WireError::PeerGone {
+                session: args.common.session.clone(),
+                role: "plant",
+            }
+            .into());
         }
         peers.controller_silence(&live.model, now);
         if now >= next_line {
@@ -57,7 +61,7 @@ impl PeerWatch {
             self.plant_reported = false;
             return false;
         }
-        if self.plant_reported || shared::session::role_alive(cfg, "plant") {
+        if self.plant_reported || hilo_wire::session::role_alive(cfg, "plant") {
             return false;
         }
         self.plant_reported = true;
@@ -107,7 +111,7 @@ pub fn status_line(m: &Model, now: u64) -> String {
         .map(|c| Summary::from(c.hist[stat::COMPUTE]))
         .unwrap_or_else(|| m.compute.cum.summary());
     let err = m.tel.map_or(f64::NAN, |t| {
-        t.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt()
+        t.joint_err().iter().map(|e| e * e).sum::<f64>().sqrt()
     });
     format!(
         "{robot} t={:.2}s cycles={done}{} misses={} fallback={}{} rtt p50/p99={}/{} compute p50/p99={}/{} |e|={err:.2e} rad lost={} (plant seen {} ago, controller {} ago)",

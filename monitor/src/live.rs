@@ -14,11 +14,13 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use hilo_wire::messages::{
+    MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
+};
+use hilo_wire::session::{self, Session, Sub, MONITOR_BUFFER, MONITOR_FEED_BUFFER};
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
-use shared::messages::{MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use shared::report::MonitorReport;
-use shared::session::{self, Session, Sub, MONITOR_BUFFER, MONITOR_FEED_BUFFER};
 
 use crate::hlog::{HlogWriter, TAG_COMPUTE, TAG_ROUND_TRIP};
 use crate::model::Model;

@@ -3,8 +3,8 @@
 //! second and cumulative since start or the last reset). The terminal view and the
 //! status lines both render from this; it has no I/O, so tests build it by hand.
 
+use hilo_wire::messages::{flags, role, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use shared::histogram::LatencyHistogram;
-use shared::messages::{flags, role, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 
 use crate::seq_gap::SeqGap;
 
@@ -219,11 +219,11 @@ impl Model {
     pub fn on_telemetry(&mut self, t: &TelemetryMsg, now: u64) -> u64 {
         let missing = self.telemetry.observe(0, t.seq);
         self.last_tel_rx = now;
-        let n = (t.n_theta as usize).min(t.theta_hat.len());
+        let n = t.theta_hat().len();
         if let Some(info) = &self.info {
-            let m = (info.n_theta as usize).min(n);
+            let m = info.theta().len().min(n);
             if m > 0 {
-                let truth = norm(&info.theta[..m]);
+                let truth = norm(&info.theta()[..m]);
                 let diff: Vec<f64> = (0..m).map(|i| t.theta_hat[i] - info.theta[i]).collect();
                 if truth > 0.0 {
                     self.rel_err.push(t.t_sim, norm(&diff) / truth);
@@ -233,7 +233,7 @@ impl Model {
         if n > 0 {
             self.theta_dot.push(t.t_sim, t.theta_hat_dot_norm);
         }
-        self.joint_err.push(t.t_sim, norm(&t.joint_err));
+        self.joint_err.push(t.t_sim, norm(t.joint_err()));
         let td = (t.task_dim as usize).min(3);
         if td > 0 {
             self.task_err.push(t.t_sim, norm(&t.task_err[..td]));

@@ -18,10 +18,10 @@ use ratatui::widgets::{
 };
 use ratatui::Frame;
 
+use hilo_wire::messages::get_str;
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::histogram::{fmt_ns, Summary};
-use shared::messages::get_str;
 use shared::signals;
 
 use crate::app::MonitorArgs;
@@ -190,13 +190,10 @@ fn status_spans(m: &Model, now: u64) -> Line<'static> {
 /// Rows of the parameter table: (index, θ̂, Θ, relative error).
 pub fn param_rows(m: &Model) -> Vec<(usize, f64, Option<f64>)> {
     let Some(t) = &m.tel else { return Vec::new() };
-    let n = (t.n_theta as usize).min(t.theta_hat.len());
+    let n = t.theta_hat().len();
     (0..n)
         .map(|i| {
-            let truth = m
-                .info
-                .filter(|p| (p.n_theta as usize) > i)
-                .map(|p| p.theta[i]);
+            let truth = m.info.and_then(|p| p.theta().get(i).copied());
             (i + 1, t.theta_hat[i], truth)
         })
         .collect()
@@ -323,7 +320,7 @@ fn tracking_line(m: &Model) -> Line<'static> {
     };
     let td = (t.task_dim as usize).min(3);
     let task: f64 = t.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
-    let joint: f64 = t.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt();
+    let joint: f64 = t.joint_err().iter().map(|e| e * e).sum::<f64>().sqrt();
     Line::raw(format!(
         "tracking: ‖q_d−q‖ {joint:.2e} rad  ‖x_d−x‖ {task:.2e} m  w {:.3}  ‖Θ̂̇‖ {:.2e}",
         t.manipulability, t.theta_hat_dot_norm
@@ -445,9 +442,9 @@ fn render_help(f: &mut Frame, area: Rect) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hilo_wire::messages::{put_str, PlantInfoMsg, StateMsg, TelemetryMsg};
     use ratatui::backend::TestBackend;
     use ratatui::Terminal;
-    use shared::messages::{put_str, PlantInfoMsg, StateMsg, TelemetryMsg};
 
     fn text(t: &Terminal<TestBackend>) -> String {
         let buf = t.backend().buffer();

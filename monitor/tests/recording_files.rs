@@ -41,25 +41,21 @@ fn write_recording(path: &Path) {
         s.run_id = 9;
         s.t_sim = t;
         s.t_pub_ns = t0;
-        s.q = [
+        let q = [
             0.3 * t.sin(),
             0.2 * t.cos(),
             0.1 + t,
             -0.01 * k as f64 / 7.0,
         ];
-        s.qd = [0.3 * t.cos(), -0.2 * t.sin(), 1.0, 1e-300];
+        s.set_joints(&q, &[0.3 * t.cos(), -0.2 * t.sin(), 1.0, 1e-300], &[0.0; 4]);
         s.prev_round_trip_ns = if k == 0 { 0 } else { 20_000 + (k % 97) * 100 };
         r.state(&s).unwrap();
-        let tq = TorqueMsg {
-            seq: k,
-            run_id: 9,
-            t_state_pub_ns: t0,
-            t_recv_ns: t0 + 5_000,
-            t_compute_start_ns: t0 + 5_100,
-            t_compute_end_ns: t0 + 5_100 + 800 + (k % 13) * 10,
-            tau: [1.0 / 3.0, -2.5e-9, 1e10, 0.0],
-            controller_id: 4,
-        };
+        let mut tq = TorqueMsg::zeroed();
+        (tq.seq, tq.run_id, tq.controller_id) = (k, 9, 4);
+        (tq.t_state_pub_ns, tq.t_recv_ns) = (t0, t0 + 5_000);
+        tq.t_compute_start_ns = t0 + 5_100;
+        tq.t_compute_end_ns = t0 + 5_100 + 800 + (k % 13) * 10;
+        tq.set_tau(&[1.0 / 3.0, -2.5e-9, 1e10, 0.0]);
         r.torque(&tq).unwrap();
         let mut tel = TelemetryMsg::zeroed();
         tel.seq = k;
@@ -80,7 +76,10 @@ fn write_recording(path: &Path) {
             0.0,
         ];
         tel.task_err = [0.01, -0.01, 0.0];
-        tel.q_des = [0.3 * t.sin() + 0.01, 0.2 * t.cos(), 0.1 + t, 0.0];
+        tel.set_joints(
+            &[0.3 * t.sin() + 0.01, 0.2 * t.cos(), 0.1 + t, 0.0],
+            &[0.0; 4],
+        );
         tel.manipulability = 0.5 + 0.1 * t;
         tel.compute_ns = 800;
         r.telemetry(&tel, 0).unwrap();

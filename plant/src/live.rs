@@ -1,35 +1,35 @@
 //! The live plant: publishes the state at each tick, waits for the torque that
-//! answers it, validates it, integrates, and measures every stage (DESIGN.md §5).
+//! answers it, validates it, integrates, and measures every stage. Which torque
+//! answers a cycle, when to re-send and when a cycle is due are decided by hilo-wire's
+//! [`PlantCycle`]; this file does the I/O, the pacing, the measuring and the physics.
 
 use std::time::Duration;
 
+use hilo_wire::cycle::{Liveness, PlantCycle, PlantTiming, Verdict};
+use hilo_wire::messages::{
+    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg,
+};
+use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
+use hilo_wire::WireError;
 use shared::args::{CommonArgs, WaitMode};
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
-use shared::messages::{
-    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg, MAX_PARAMS,
-};
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
+use shared::model::{Planar4, Quanser4, RobotModel, Vec4, NDOF};
 use shared::params::RobotParams;
 use shared::report::{write_json, PlantReport};
 use shared::scenario::Scenario;
-use shared::session::{self, Listen, Notif, Pub, Session, Sub};
 use shared::signals;
 
 use crate::external_force::{joint_torque, ForceProfile};
 use crate::fallback::{validate, Applied, Fallback, Fault};
 use crate::integrator::rk4_substeps;
-use crate::tap::Tap;
+use crate::tap::{Tap, TapStats};
 
 /// A wake-up this late is a stall of the machine, not scheduling noise.
 const STALL_NS: u64 = 10_000_000;
-/// No torque for this long (paced mode) means the controller is gone.
-const SILENT_NS: u64 = 1_000_000_000;
-/// While waiting for a first (or a restarted) controller, re-send the state this often.
-const RESEND_NS: u64 = 20_000_000;
-/// In lockstep, after the handshake: re-send only after this long without an answer.
-const RESEND_LOCKSTEP_NS: u64 = 200_000_000;
+/// Waiting this long for an answer is worth a line on stderr.
+const WAITING_LOG_NS: u64 = 1_000_000_000;
 
 /// Options of the live plant beyond the common ones.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -90,17 +90,9 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
         // Several torques in flight at most (a re-sent answer plus the current one).
         torque: session::subscriber(&torque_svc, &n("torque"), 8)?,
         stats: session::publisher(&stats_svc, &n("stats"))?,
-        state_notify: state_ev
-            .notifier_builder()
-            .create()
-            .map_err(|e| HiloError::ipc(n("state"), format!("notifier: {e:?}")))?,
+        state_notify: session::notifier(&state_ev, &n("state"))?,
         torque_listen: match wait {
-            WaitMode::Event => Some(
-                torque_ev
-                    .listener_builder()
-                    .create()
-                    .map_err(|e| HiloError::ipc(n("torque"), format!("listener: {e:?}")))?,
-            ),
+            WaitMode::Event => Some(session::listener(&torque_ev, &n("torque"))?),
             WaitMode::Spin => None,
         },
     })
@@ -124,11 +116,70 @@ struct Counters {
     misses: u64,
     fallback: u64,
     rejected: u64,
+    /// Late answers and answers of another plant run.
     stale: u64,
     duplicate: u64,
     /// Identical re-answers to a re-sent state (benign).
     repeats: u64,
     stalls: u64,
+}
+
+/// What the run's options fix before the first cycle.
+struct Plan {
+    period: u64,
+    dt: f64,
+    deadline: u64,
+    margin: u64,
+    planned: u64,
+    lockstep: bool,
+    substeps: usize,
+    mode: &'static str,
+}
+
+impl Plan {
+    fn new(sc: &Scenario, args: &LiveArgs) -> Plan {
+        let run = &sc.run;
+        let period = run.period_ns();
+        Plan {
+            period,
+            dt: run.dt(),
+            deadline: match args.deadline_us {
+                Some(us) => (us * 1e3) as u64,
+                None => (run.deadline_fraction * period as f64) as u64,
+            },
+            margin: (args.spin_margin_us.unwrap_or(run.spin_margin_us) * 1e3) as u64,
+            planned: run.cycles(),
+            lockstep: run.lockstep,
+            substeps: run.substeps as usize,
+            mode: if run.lockstep { "lockstep" } else { "paced" },
+        }
+    }
+}
+
+/// The latched description of this run for late joiners (monitor, controller).
+fn plant_info<R, const TD: usize, const NP: usize>(
+    model: &R,
+    sc: &Scenario,
+    plan: &Plan,
+    run_id: u64,
+) -> PlantInfoMsg
+where
+    R: RobotModel<TD, NP>,
+{
+    let mut info = PlantInfoMsg::zeroed();
+    info.run_id = run_id;
+    info.start_ns = run_id;
+    put_str(&mut info.robot, model.name());
+    put_str(&mut info.scenario, &sc.name);
+    info.set_theta(model.theta().as_slice());
+    info.task_dim = TD as u32;
+    info.n_joints = NDOF as u32;
+    info.rate_hz = sc.run.rate_hz;
+    info.dt = plan.dt;
+    info.substeps = sc.run.substeps;
+    info.lockstep = plan.lockstep as u32;
+    info.planned_cycles = plan.planned;
+    info
 }
 
 fn run_with<R, const TD: usize, const NP: usize>(
@@ -142,369 +193,500 @@ where
     let common = &args.common;
     let sess = Session::join(&common.session, "plant")?;
     let ports = open_ports(&sess, common.wait)?;
-
-    let run = &sc.run;
-    let period = run.period_ns();
-    let dt = run.dt();
-    let deadline = match args.deadline_us {
-        Some(us) => (us * 1e3) as u64,
-        None => (run.deadline_fraction * period as f64) as u64,
-    };
-    let margin = (args.spin_margin_us.unwrap_or(run.spin_margin_us) * 1e3) as u64;
-    let planned = run.cycles();
-    let lockstep = run.lockstep;
+    let plan = Plan::new(sc, args);
     let run_id = now_ns();
-    let mode = if lockstep { "lockstep" } else { "paced" };
-
-    // Latched description for late joiners (monitor, controller).
-    let mut info = PlantInfoMsg::zeroed();
-    info.run_id = run_id;
-    info.start_ns = run_id;
-    put_str(&mut info.robot, model.name());
-    put_str(&mut info.scenario, &sc.name);
-    let theta = model.theta();
-    info.n_theta = NP.min(MAX_PARAMS) as u32;
-    for i in 0..info.n_theta as usize {
-        info.theta[i] = theta[i];
-    }
-    info.task_dim = TD as u32;
-    info.rate_hz = run.rate_hz;
-    info.dt = dt;
-    info.substeps = run.substeps;
-    info.lockstep = lockstep as u32;
-    info.planned_cycles = planned;
-    // The tap publishes `info` (latched) and feeds the monitors; it starts before this
+    // The tap publishes the info (latched) and feeds the monitors; it starts before this
     // thread pins itself, so it stays an ordinary thread (plant/src/tap.rs).
-    let mut tap = Tap::start(&sess.name, info)?;
+    let tap = Tap::start(&sess.name, plant_info(&model, sc, &plan, run_id))?;
     shared::realtime::apply("plant", common.cpu, common.fifo, common.mlock);
-
-    let mut q = Vec4::from(sc.q0);
-    let mut qd = Vec4::from(sc.qd0);
-    let mut fb = Fallback::new(sc.fallback.clone(), dt);
-    let force = ForceProfile::new(&sc.external_force);
-    let mut h = Hists::default();
-    let mut c = Counters::default();
-    let mut stats_msg = StatsMsg::zeroed(role::PLANT);
-    let mut tau_prev = [0.0; 4];
-    let mut flags_now: u32 = if lockstep { flags::LOCKSTEP } else { 0 };
     let steal0 = steal_ns().unwrap_or(0);
     let wall0 = now_ns();
+    let mut p = Plant::new(model, sc, plan, sess, ports, tap, run_id);
+    p.announce();
+    let interrupted = p.run_cycles()?;
+    let tap_stats = p.publish_final();
+    let report = p.report(interrupted, steal0, wall0, tap_stats);
+    p.write_outputs(&report, args)
+}
 
-    eprintln!(
-        "plant: session `{}`, {} on {}, {mode}, {} Hz, {} cycles{}",
-        sess.name,
-        sc.name,
-        model.name(),
-        run.rate_hz,
-        planned,
-        if lockstep {
-            String::new()
-        } else {
-            format!(", deadline {} µs", deadline / 1000)
+/// One plant run: everything the cycle loop touches, allocated before the first cycle.
+struct Plant<'a, R, const TD: usize, const NP: usize> {
+    model: R,
+    sc: &'a Scenario,
+    plan: Plan,
+    sess: Session,
+    ports: Ports,
+    /// The monitor tap (taken at the end by [`Plant::publish_final`]).
+    tap: Option<Tap>,
+    cycle: PlantCycle,
+    state: StateMsg,
+    q: Vec4,
+    qd: Vec4,
+    /// The torque integrated over the last interval (the next state's `tau_applied`).
+    tau_prev: Vec4,
+    flags_now: u32,
+    fb: Fallback,
+    force: ForceProfile,
+    h: Hists,
+    c: Counters,
+    stats_msg: StatsMsg,
+    /// When the handshake ended (the loop's clock origin) and the previous wake-up.
+    t0: u64,
+    w_prev: u64,
+    last_stats: u64,
+    /// Round trip of the previous cycle, carried on the next state so a monitor can
+    /// log it cycle by cycle; 0 = no answer was measured.
+    prev_rtt: u64,
+    waiting_logged: bool,
+    in_fallback_logged: bool,
+    bad_joints_logged: bool,
+}
+
+impl<'a, R, const TD: usize, const NP: usize> Plant<'a, R, TD, NP>
+where
+    R: RobotModel<TD, NP>,
+{
+    fn new(
+        model: R,
+        sc: &'a Scenario,
+        plan: Plan,
+        sess: Session,
+        ports: Ports,
+        tap: Tap,
+        run_id: u64,
+    ) -> Self {
+        let now = now_ns();
+        let mut state = StateMsg::with_joints(NDOF);
+        state.run_id = run_id;
+        Plant {
+            cycle: PlantCycle::new(run_id, plan.lockstep, PlantTiming::default(), now),
+            flags_now: if plan.lockstep { flags::LOCKSTEP } else { 0 },
+            fb: Fallback::new(sc.fallback.clone(), plan.dt),
+            force: ForceProfile::new(&sc.external_force),
+            q: Vec4::from(sc.q0),
+            qd: Vec4::from(sc.qd0),
+            tau_prev: Vec4::zeros(),
+            model,
+            sc,
+            plan,
+            sess,
+            ports,
+            tap: Some(tap),
+            state,
+            h: Hists::default(),
+            c: Counters::default(),
+            stats_msg: StatsMsg::zeroed(role::PLANT),
+            t0: 0,
+            w_prev: 0,
+            last_stats: now,
+            prev_rtt: 0,
+            waiting_logged: false,
+            in_fallback_logged: false,
+            bad_joints_logged: false,
         }
-    );
+    }
 
-    // Cycle 0 doubles as the handshake: re-send it until a controller answers, so
-    // nobody has to start first and no early sample is lost to a late subscriber.
-    let mut state = StateMsg::zeroed();
-    state.run_id = run_id;
-    let mut seq: u64 = 0;
-    let mut waiting_logged = false;
-    // The last answer taken (this cycle's, once `answer` is set): recognises benign
-    // repeats, and goes to the monitors with its cycle.
-    let mut accepted: Option<TorqueMsg> = None;
-    let mut controller_silent = false;
-    let mut last_answer_ns = now_ns();
-    let mut in_fallback_logged = false;
-    let mut t0: u64 = 0;
-    let mut w_prev: u64 = 0;
-    let mut interrupted = false;
-    let mut last_stats = now_ns();
-    // Round trip of the previous cycle, carried on the next state (StateMsg v2) so a
-    // monitor can log it cycle by cycle; 0 = no answer was measured.
-    let mut prev_rtt: u64 = 0;
-
-    'cycles: loop {
-        // --- 1. wake at t_k (paced) ---
-        let t_k = if lockstep || seq == 0 {
-            0
-        } else {
-            t0 + seq * period
-        };
-        if !lockstep && seq > 0 {
-            let w = sleep_then_spin_until(t_k, margin);
-            let late = w - t_k;
-            h.wake.record(late);
-            if late >= STALL_NS {
-                c.stalls += 1;
+    fn announce(&self) {
+        let p = &self.plan;
+        eprintln!(
+            "plant: session `{}`, {} on {}, {}, {} Hz, {} cycles{}",
+            self.sess.name,
+            self.sc.name,
+            self.model.name(),
+            p.mode,
+            self.sc.run.rate_hz,
+            p.planned,
+            if p.lockstep {
+                String::new()
+            } else {
+                format!(", deadline {} µs", p.deadline / 1000)
             }
-            if seq > 1 {
-                h.jitter.record((w - w_prev).abs_diff(period));
-            }
-            w_prev = w;
-        }
+        );
+    }
 
-        // --- 2. publish state k ---
-        state.seq = seq;
-        state.t_sim = seq as f64 * dt;
-        state.t_tick_ns = t_k;
-        state.q = q.into();
-        state.qd = qd.into();
-        state.tau_applied = tau_prev;
-        // The external force over [t_k, t_{k+1}), as the wrist sensor reads it at t_k.
-        let f_ext = force.at(state.t_sim);
-        state.f_ext = f_ext;
-        state.flags = flags_now;
-        state.prev_round_trip_ns = prev_rtt;
-        state.t_pub_ns = now_ns();
-        session::send(&ports.state, state)?;
-        let _ = ports.state_notify.notify();
-
-        // --- 3./4. wait for τ_k ---
-        let due = if lockstep || seq == 0 {
-            u64::MAX
-        } else {
-            t_k + deadline
-        };
-        let mut answer: Option<std::result::Result<Vec4, Fault>> = None;
-        let mut last_send = state.t_pub_ns;
-        prev_rtt = 0;
+    /// The cycles until the planned count; true if asked to stop first.
+    fn run_cycles(&mut self) -> Result<bool> {
         loop {
-            while let Ok(Some(sample)) = ports.torque.receive() {
-                let a = now_ns();
-                let t = *sample;
-                // A controller answers a re-sent state again from its cache: the same
-                // torque from the same controller is a benign repeat, not a second answer.
-                if t.run_id == run_id
-                    && accepted.is_some_and(|a| {
-                        a.seq == t.seq && a.controller_id == t.controller_id && a.tau == t.tau
-                    })
-                {
-                    c.repeats += 1;
-                    continue;
-                }
-                if t.run_id != run_id || t.seq < seq {
-                    // Extra answers to the handshake state (re-sent while the controller
-                    // attached) are expected; anything else is a late or foreign torque.
-                    if !(t.run_id == run_id && t.seq == 0) {
-                        c.stale += 1;
-                        tap.torque(&t);
-                    }
-                    continue;
-                }
-                if t.seq > seq || answer.is_some() {
-                    c.duplicate += 1;
-                    tap.torque(&t);
-                    continue;
-                }
-                accepted = Some(t);
-                // The answer to this cycle: measure every stage of its round trip.
-                prev_rtt = a.saturating_sub(t.t_state_pub_ns);
-                h.round_trip.record(prev_rtt);
-                h.transport_out
-                    .record(t.t_recv_ns.saturating_sub(t.t_state_pub_ns));
-                h.compute
-                    .record(t.t_compute_end_ns.saturating_sub(t.t_compute_start_ns));
-                h.transport_back
-                    .record(a.saturating_sub(t.t_compute_end_ns));
-                let v = validate(&t.tau, fb.limits());
-                if v.is_err() {
-                    c.rejected += 1;
-                }
-                answer = Some(v);
+            let t_k = self.wake();
+            let f_ext = self.publish(t_k)?;
+            let due = self.cycle.due(t_k, self.plan.deadline);
+            if !self.await_answer(due)? {
+                return Ok(true);
             }
-            if answer.is_some() {
-                break;
+            let (seq, input) = self.close_cycle();
+            self.integrate(seq, input, &f_ext);
+            self.send_stats_now_and_then();
+            if self.cycle.seq() >= self.plan.planned {
+                return Ok(false);
+            }
+            if signals::stop_requested() {
+                return Ok(true);
+            }
+        }
+    }
+
+    /// Paced: sleep until t_k (recording wake latency and jitter); lockstep and the
+    /// handshake: now. Returns t_k (0 when not paced).
+    fn wake(&mut self) -> u64 {
+        let seq = self.cycle.seq();
+        if self.plan.lockstep || seq == 0 {
+            return 0;
+        }
+        let t_k = self.t0 + seq * self.plan.period;
+        let w = sleep_then_spin_until(t_k, self.plan.margin);
+        let late = w - t_k;
+        self.h.wake.record(late);
+        if late >= STALL_NS {
+            self.c.stalls += 1;
+        }
+        if seq > 1 {
+            self.h
+                .jitter
+                .record((w - self.w_prev).abs_diff(self.plan.period));
+        }
+        self.w_prev = w;
+        t_k
+    }
+
+    /// Publish state k; returns the external force over [t_k, t_{k+1}), as the wrist
+    /// sensor reads it at t_k.
+    fn publish(&mut self, t_k: u64) -> Result<[f64; 3]> {
+        let seq = self.cycle.seq();
+        let s = &mut self.state;
+        s.seq = seq;
+        s.t_sim = seq as f64 * self.plan.dt;
+        s.t_tick_ns = t_k;
+        s.set_joints(
+            self.q.as_slice(),
+            self.qd.as_slice(),
+            self.tau_prev.as_slice(),
+        );
+        let f_ext = self.force.at(s.t_sim);
+        s.f_ext = f_ext;
+        s.flags = self.flags_now;
+        s.prev_round_trip_ns = self.prev_rtt;
+        self.send_state()?;
+        Ok(f_ext)
+    }
+
+    fn send_state(&mut self) -> Result<()> {
+        self.state.t_pub_ns = now_ns();
+        session::send(&self.ports.state, self.state)?;
+        let _ = self.ports.state_notify.notify();
+        Ok(())
+    }
+
+    /// Wait until the open cycle is answered or due, re-sending its state when the
+    /// protocol says so; false when asked to stop.
+    fn await_answer(&mut self, due: u64) -> Result<bool> {
+        let first_send = self.state.t_pub_ns;
+        let mut last_send = first_send;
+        self.prev_rtt = 0;
+        loop {
+            self.drain_torques();
+            if self.cycle.answered() {
+                return Ok(true);
             }
             let now = now_ns();
             if now >= due {
-                break;
+                return Ok(true);
             }
             if signals::stop_requested() {
-                interrupted = true;
-                break 'cycles;
+                return Ok(false);
             }
-            // Mid-run (lockstep) the controller is normally just busy: re-offer the
-            // state only after a long silence (a restarted controller needs one).
-            let resend_after = if seq == 0 {
-                RESEND_NS
-            } else {
-                RESEND_LOCKSTEP_NS
-            };
-            if due == u64::MAX && now - last_send > resend_after {
+            if self.cycle.should_resend(due, now, last_send) {
                 // No controller (yet, or any more): say so once, keep offering the state.
-                if !waiting_logged && now - state.t_pub_ns > 1_000_000_000 {
+                if !self.waiting_logged && now - first_send > WAITING_LOG_NS {
                     eprintln!(
                         "plant: waiting for a controller in session `{}` …",
-                        sess.name
+                        self.sess.name
                     );
-                    waiting_logged = true;
+                    self.waiting_logged = true;
                 }
-                state.t_pub_ns = now_ns();
-                session::send(&ports.state, state)?;
-                let _ = ports.state_notify.notify();
-                last_send = state.t_pub_ns;
+                self.send_state()?;
+                last_send = self.state.t_pub_ns;
             }
-            match &ports.torque_listen {
-                Some(l) => {
-                    let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
-                }
-                // Before the first answer nobody is in a hurry: don't burn a core.
-                None if seq == 0 => std::thread::sleep(Duration::from_micros(100)),
-                None => std::hint::spin_loop(),
+            self.idle();
+        }
+    }
+
+    /// Between polls: block on the torque event, or spin (sleep before the first
+    /// answer: nobody is in a hurry, don't burn a core).
+    fn idle(&self) {
+        match &self.ports.torque_listen {
+            Some(l) => {
+                let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
+            }
+            None if self.cycle.is_handshake() => std::thread::sleep(Duration::from_micros(100)),
+            None => std::hint::spin_loop(),
+        }
+    }
+
+    fn drain_torques(&mut self) {
+        while let Ok(Some(sample)) = self.ports.torque.receive() {
+            let a = now_ns();
+            let t = *sample;
+            drop(sample);
+            self.take(&t, a);
+        }
+    }
+
+    /// Count a received torque by its verdict; the accepted one is measured.
+    fn take(&mut self, t: &TorqueMsg, a: u64) {
+        match self.cycle.classify(t) {
+            Verdict::Accept => self.measure(t, a),
+            Verdict::Repeat => self.c.repeats += 1,
+            Verdict::HandshakeExtra => {}
+            Verdict::Stale | Verdict::Foreign => {
+                self.c.stale += 1;
+                self.tap_torque(t);
+            }
+            Verdict::Duplicate => {
+                self.c.duplicate += 1;
+                self.tap_torque(t);
             }
         }
-        // The monitors get the state as it was answered (not its re-sends), then the
-        // torque that answered it.
-        tap.state(&state);
-        if let (Some(_), Some(t)) = (&answer, &accepted) {
+    }
+
+    #[inline]
+    fn tap_torque(&mut self, t: &TorqueMsg) {
+        if let Some(tap) = &mut self.tap {
             tap.torque(t);
         }
-        if seq == 0 {
-            // Handshake done: the clock starts now.
-            t0 = now_ns();
-            w_prev = t0;
-            if waiting_logged {
-                eprintln!("plant: controller attached");
-                waiting_logged = false;
-            }
+    }
+
+    /// Every stage of the answered cycle's round trip (`a`: when it arrived).
+    fn measure(&mut self, t: &TorqueMsg, a: u64) {
+        self.prev_rtt = a.saturating_sub(t.t_state_pub_ns);
+        let h = &mut self.h;
+        h.round_trip.record(self.prev_rtt);
+        h.transport_out
+            .record(t.t_recv_ns.saturating_sub(t.t_state_pub_ns));
+        h.compute
+            .record(t.t_compute_end_ns.saturating_sub(t.t_compute_start_ns));
+        h.transport_back
+            .record(a.saturating_sub(t.t_compute_end_ns));
+    }
+
+    /// End the open cycle: hand the monitors its state and answer, validate the answer
+    /// (or report it missing: the fallback's turn), open the next cycle. Returns the
+    /// closed cycle's seq and what the fallback policy gets.
+    fn close_cycle(&mut self) -> (u64, std::result::Result<Vec4, Fault>) {
+        let seq = self.cycle.seq();
+        // The monitors get the state as it was answered (not its re-sends), then the
+        // torque that answered it.
+        if let Some(tap) = &mut self.tap {
+            tap.state(&self.state);
         }
+        let answer = self.cycle.answer().copied();
         let input = match answer {
-            Some(v) => {
-                if v.is_ok() {
-                    c.answered += 1;
-                }
-                if controller_silent {
-                    eprintln!("plant: a controller answers again (cycle {seq})");
-                    controller_silent = false;
-                }
-                last_answer_ns = now_ns();
-                v
+            Some(t) => {
+                self.tap_torque(&t);
+                self.validate(&t)
             }
             None => {
-                c.misses += 1;
-                // Peer death: iceoryx2 does not tell us, silence does. Say it once.
-                if !controller_silent && now_ns().saturating_sub(last_answer_ns) > SILENT_NS {
-                    eprintln!(
-                        "plant: no torque for {:.1} s: the controller is gone or stuck; fallback keeps the robot safe, a new controller may attach",
-                        SILENT_NS as f64 * 1e-9
-                    );
-                    controller_silent = true;
-                }
+                self.c.misses += 1;
                 Err(Fault::Missing)
             }
         };
+        if seq == 0 {
+            // Handshake done: the clock starts now.
+            self.t0 = now_ns();
+            self.w_prev = self.t0;
+            if self.waiting_logged {
+                eprintln!("plant: controller attached");
+                self.waiting_logged = false;
+            }
+        }
+        match self.cycle.finish(now_ns()) {
+            Some(Liveness::Back) => eprintln!("plant: a controller answers again (cycle {seq})"),
+            Some(Liveness::Silent) => eprintln!(
+                "plant: no torque for {:.1} s: the controller is gone or stuck; fallback keeps the robot safe, a new controller may attach",
+                PlantTiming::default().silent_ns as f64 * 1e-9
+            ),
+            None => {}
+        }
+        (seq, input)
+    }
 
-        // --- 5. fallback policy, then integrate over [t_k, t_{k+1}) ---
+    /// The answer's τ against the policy; a torque for another joint count is refused
+    /// like a non-finite one (the fallback holds) and named once on stderr.
+    fn validate(&mut self, t: &TorqueMsg) -> std::result::Result<Vec4, Fault> {
+        let v = match <&[f64; NDOF]>::try_from(t.tau()) {
+            Ok(tau) => validate(tau, self.fb.limits()),
+            Err(_) => {
+                if !self.bad_joints_logged {
+                    let e = WireError::JointCount {
+                        service: "torque",
+                        role: "plant",
+                        expected: NDOF,
+                        got: t.n(),
+                    };
+                    eprintln!("plant: {e}; the torque is refused");
+                    self.bad_joints_logged = true;
+                }
+                Err(Fault::NonFinite)
+            }
+        };
+        match v {
+            Ok(_) => self.c.answered += 1,
+            Err(_) => self.c.rejected += 1,
+        }
+        v
+    }
+
+    /// Fallback policy, then integrate over [t_k, t_{k+1}).
+    fn integrate(&mut self, seq: u64, input: std::result::Result<Vec4, Fault>, f_ext: &[f64; 3]) {
         let Applied {
             tau,
             fallback,
             safe_mode,
-        } = fb.apply(input, &model, &q, &qd);
-        if fallback {
-            c.fallback += 1;
-            if !in_fallback_logged {
-                eprintln!("plant: fallback at cycle {seq} ({:?}): holding last good torque, then safe torque", input.err());
-                in_fallback_logged = true;
-            }
-        } else if in_fallback_logged {
-            eprintln!("plant: fallback ended at cycle {seq}: controller torque valid again");
-            in_fallback_logged = false;
-        }
-        flags_now = if lockstep { flags::LOCKSTEP } else { 0 }
-            | if fallback { flags::FALLBACK } else { 0 }
+        } = self.fb.apply(input, &self.model, &self.q, &self.qd);
+        self.log_fallback(seq, fallback, input);
+        self.flags_now = if self.plan.lockstep {
+            flags::LOCKSTEP
+        } else {
+            0
+        } | if fallback { flags::FALLBACK } else { 0 }
             | if safe_mode { flags::SAFE_MODE } else { 0 };
         // The controller's torque passed validation; the environment's Jᵀ f is physics.
-        let tau_total = tau + joint_torque(&model, &q, &f_ext);
-        let (qn, qdn) = rk4_substeps(&model, &q, &qd, &tau_total, dt, run.substeps as usize);
-        q = qn;
-        qd = qdn;
-        tau_prev = tau.into();
-        c.cycles += 1;
-        seq += 1;
+        let tau_total = tau + joint_torque(&self.model, &self.q, f_ext);
+        let (qn, qdn) = rk4_substeps(
+            &self.model,
+            &self.q,
+            &self.qd,
+            &tau_total,
+            self.plan.dt,
+            self.plan.substeps,
+        );
+        self.q = qn;
+        self.qd = qdn;
+        self.tau_prev = tau;
+        self.c.cycles += 1;
+    }
 
-        // Once a second: cumulative figures for the monitor.
-        let now = now_ns();
-        if now - last_stats >= 1_000_000_000 {
-            last_stats = now;
-            fill_stats(&mut stats_msg, &h, &c, now);
-            let _ = session::send(&ports.stats, stats_msg);
-        }
-        if seq >= planned {
-            break;
-        }
-        if signals::stop_requested() {
-            interrupted = true;
-            break;
+    fn log_fallback(&mut self, seq: u64, fallback: bool, input: std::result::Result<Vec4, Fault>) {
+        if fallback {
+            self.c.fallback += 1;
+            if !self.in_fallback_logged {
+                eprintln!(
+                    "plant: fallback at cycle {seq} ({:?}): holding last good torque, then safe torque",
+                    input.err()
+                );
+                self.in_fallback_logged = true;
+            }
+        } else if self.in_fallback_logged {
+            eprintln!("plant: fallback ended at cycle {seq}: controller torque valid again");
+            self.in_fallback_logged = false;
         }
     }
 
-    // Final state: tells controller and monitor the run is over.
-    state.seq = seq;
-    state.t_sim = seq as f64 * dt;
-    state.q = q.into();
-    state.qd = qd.into();
-    state.tau_applied = tau_prev;
-    state.flags = flags_now | flags::FINAL;
-    state.prev_round_trip_ns = prev_rtt;
-    state.t_pub_ns = now_ns();
-    let _ = session::send(&ports.state, state);
-    let _ = ports.state_notify.notify();
-    let tap_stats = tap.finish(&state);
-    fill_stats(&mut stats_msg, &h, &c, now_ns());
-    let _ = session::send(&ports.stats, stats_msg);
+    /// Once a second: cumulative figures for the monitor.
+    fn send_stats_now_and_then(&mut self) {
+        let now = now_ns();
+        if now - self.last_stats >= 1_000_000_000 {
+            self.last_stats = now;
+            fill_stats(&mut self.stats_msg, &self.h, &self.c, now);
+            let _ = session::send(&self.ports.stats, self.stats_msg);
+        }
+    }
 
-    let report = PlantReport {
-        mode: mode.into(),
-        rate_hz: run.rate_hz,
-        cycles: c.cycles,
-        answered_cycles: c.answered,
-        deadline_misses: c.misses,
-        fallback_cycles: c.fallback,
-        rejected_torques: c.rejected,
-        stale_torques: c.stale,
-        duplicate_torques: c.duplicate,
-        repeated_torques: c.repeats,
-        stalls: c.stalls,
-        steal_ns: steal_ns().unwrap_or(0).saturating_sub(steal0),
-        t_sim: seq as f64 * dt,
-        wall_s: (now_ns() - wall0) as f64 * 1e-9,
-        loop_s: if t0 > 0 {
-            now_ns().saturating_sub(t0) as f64 * 1e-9
-        } else {
-            0.0
-        },
-        final_q: q.into(),
-        final_qd: qd.into(),
-        round_trip_ns: h.round_trip.summary(),
-        transport_out_ns: h.transport_out.summary(),
-        compute_ns: h.compute.summary(),
-        transport_back_ns: h.transport_back.summary(),
-        wake_latency_ns: h.wake.summary(),
-        period_jitter_ns: h.jitter.summary(),
-        monitor_feed_batches: tap_stats.batches,
-        monitor_feed_dropped: tap_stats.dropped,
-        interrupted,
-    };
-    eprintln!(
-        "plant: done: {} cycles, {} answered, {} deadline misses, {} fallback, {} rejected, {} stalls; round trip p50 {} p99 {}",
-        c.cycles,
-        c.answered,
-        c.misses,
-        c.fallback,
-        c.rejected,
-        c.stalls,
-        shared::histogram::fmt_ns(report.round_trip_ns.p50),
-        shared::histogram::fmt_ns(report.round_trip_ns.p99),
-    );
-    if let Some(path) = &args.hist_log {
-        let d = std::time::Duration::from_secs_f64(report.loop_s.max(0.0));
+    /// The final state (tells controller and monitor the run is over) and last stats;
+    /// waits for the tap to publish what is left.
+    fn publish_final(&mut self) -> TapStats {
+        let seq = self.cycle.seq();
+        let s = &mut self.state;
+        s.seq = seq;
+        s.t_sim = seq as f64 * self.plan.dt;
+        s.set_joints(
+            self.q.as_slice(),
+            self.qd.as_slice(),
+            self.tau_prev.as_slice(),
+        );
+        s.flags = self.flags_now | flags::FINAL;
+        s.prev_round_trip_ns = self.prev_rtt;
+        let _ = self.send_state();
+        let tap_stats = match self.tap.take() {
+            Some(tap) => tap.finish(&self.state),
+            None => TapStats::default(),
+        };
+        fill_stats(&mut self.stats_msg, &self.h, &self.c, now_ns());
+        let _ = session::send(&self.ports.stats, self.stats_msg);
+        tap_stats
+    }
+
+    fn report(&self, interrupted: bool, steal0: u64, wall0: u64, tap: TapStats) -> PlantReport {
+        let (c, h) = (&self.c, &self.h);
+        let t_sim = self.cycle.seq() as f64 * self.plan.dt;
+        PlantReport {
+            mode: self.plan.mode.into(),
+            rate_hz: self.sc.run.rate_hz,
+            cycles: c.cycles,
+            answered_cycles: c.answered,
+            deadline_misses: c.misses,
+            fallback_cycles: c.fallback,
+            rejected_torques: c.rejected,
+            stale_torques: c.stale,
+            duplicate_torques: c.duplicate,
+            repeated_torques: c.repeats,
+            stalls: c.stalls,
+            steal_ns: steal_ns().unwrap_or(0).saturating_sub(steal0),
+            t_sim,
+            wall_s: (now_ns() - wall0) as f64 * 1e-9,
+            loop_s: if self.t0 > 0 {
+                now_ns().saturating_sub(self.t0) as f64 * 1e-9
+            } else {
+                0.0
+            },
+            final_q: self.q.into(),
+            final_qd: self.qd.into(),
+            round_trip_ns: h.round_trip.summary(),
+            transport_out_ns: h.transport_out.summary(),
+            compute_ns: h.compute.summary(),
+            transport_back_ns: h.transport_back.summary(),
+            wake_latency_ns: h.wake.summary(),
+            period_jitter_ns: h.jitter.summary(),
+            monitor_feed_batches: tap.batches,
+            monitor_feed_dropped: tap.dropped,
+            interrupted,
+        }
+    }
+
+    /// The closing line, the histogram log and the JSON report.
+    fn write_outputs(&self, report: &PlantReport, args: &LiveArgs) -> Result<()> {
+        let c = &self.c;
+        eprintln!(
+            "plant: done: {} cycles, {} answered, {} deadline misses, {} fallback, {} rejected, {} stalls; round trip p50 {} p99 {}",
+            c.cycles,
+            c.answered,
+            c.misses,
+            c.fallback,
+            c.rejected,
+            c.stalls,
+            shared::histogram::fmt_ns(report.round_trip_ns.p50),
+            shared::histogram::fmt_ns(report.round_trip_ns.p99),
+        );
+        if let Some(path) = &args.hist_log {
+            self.write_hist_log(path, report.loop_s);
+        }
+        if let Some(path) = &args.common.report {
+            write_json(path, report).map_err(|e| {
+                HiloError::Io(format!("{}: cannot write report: {e}", path.display()))
+            })?;
+        }
+        Ok(())
+    }
+
+    fn write_hist_log(&self, path: &std::path::Path, loop_s: f64) {
+        let h = &self.h;
+        let d = Duration::from_secs_f64(loop_s.max(0.0));
         let comment = format!(
-            "hilo plant: {} on {}, {mode}, {} Hz, {} cycles",
-            sc.name,
-            model.name(),
-            run.rate_hz,
-            c.cycles
+            "hilo plant: {} on {}, {}, {} Hz, {} cycles",
+            self.sc.name,
+            self.model.name(),
+            self.plan.mode,
+            self.sc.run.rate_hz,
+            self.c.cycles
         );
         let hists = [
             ("round_trip", &h.round_trip, d),
@@ -518,11 +700,6 @@ where
             eprintln!("plant: warning: {}: {e}", path.display());
         }
     }
-    if let Some(path) = &common.report {
-        write_json(path, &report)
-            .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;
-    }
-    Ok(())
 }
 
 fn fill_stats(m: &mut StatsMsg, h: &Hists, c: &Counters, now: u64) {

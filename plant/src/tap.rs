@@ -9,7 +9,8 @@
 //! 2.2 µs to 4.4 µs, docs/monitor.md). With the tap, `state` and `torque` have one
 //! subscriber each (controller, plant) and `telemetry` one (this thread) however many
 //! monitors attach; the hot loop pays one ring push per message (tens of ns), and the
-//! fan-out is paid once per batch of 64 cycles, on another thread.
+//! fan-out is paid once per batch of `MONITOR_BATCH` cycles, on another thread. The tap
+//! copies messages whole, whatever their joint count: it never looks inside them.
 //!
 //! The loop never waits for the tap: when the ring is full (the tap thread stalled for
 //! longer than the ring lasts) the message is dropped and counted, and the monitors see
@@ -23,17 +24,18 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use iceoryx2::port::update_connections::UpdateConnections;
-use rtrb::{Consumer, Producer, RingBuffer};
-use shared::clock::now_ns;
-use shared::error::{HiloError, Result};
-use shared::messages::{
+use hilo_wire::messages::{
     flags, MonitorBatch, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg, MONITOR_BATCH,
 };
-use shared::session::{self, Pub, Session, Sub, MONITOR_BUFFER};
+use hilo_wire::now_ns;
+use hilo_wire::session::{self, Pub, Session, Sub, MONITOR_BUFFER};
+use iceoryx2::port::update_connections::UpdateConnections;
+use rtrb::{Consumer, Producer, RingBuffer};
+use shared::error::{HiloError, Result};
 
 /// Ring slots: 32 Ki messages ≈ 55 ms of a spinning lockstep loop (300 k cycles/s, two
 /// messages a cycle), 16 s at 1 kHz; longer than the VM's ~100 ms stalls only at low rates.
+/// A slot holds a whole 16-joint state (~470 B), so the ring is ~15 MB, allocated once.
 const RING_CAPACITY: usize = 1 << 15;
 /// How often the tap thread drains the ring: bounds what a live view lags behind, and
 /// is how often it takes a CPU from the loop on a 2-core machine.

@@ -83,4 +83,14 @@ impl From<std::io::Error> for HiloError {
     }
 }
 
+impl From<hilo_wire::WireError> for HiloError {
+    fn from(e: hilo_wire::WireError) -> Self {
+        if e.is_usage() {
+            HiloError::Usage(e.to_string())
+        } else {
+            HiloError::Io(e.to_string())
+        }
+    }
+}
+
 pub type Result<T> = std::result::Result<T, HiloError>;

@@ -12,7 +12,11 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use crate::error::{HiloError, Result};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+
+use crate::error::{WireError, WireResult as Result};
 use crate::messages::{MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 
 pub type Svc = ipc::Service;
@@ -28,11 +32,15 @@ pub type Listen = Listener<Svc>;
 pub const MONITOR_BUFFER: usize = 1024;
 /// Enough subscribers for the controller plus 16 monitors plus a spare.
 const MAX_SUBSCRIBERS: usize = 24;
-/// Batches a monitor may queue on `hilo/<session>/monitor`: 128 × 64 = 8192 cycles,
-/// 27 ms of a spinning lockstep loop, 8 s at 1 kHz — deep enough that a monitor need
-/// wake only every few ms (each wake-up of a monitor on a 2-core machine preempts a
-/// loop process). Shared memory: 37 KB × 130 × subscribers ≈ 80 MB, touched as used.
-pub const MONITOR_FEED_BUFFER: usize = 128;
+/// Batches a monitor may queue on `hilo/<session>/monitor`: 64 × 32 = 2048 cycles,
+/// 7 ms of a spinning lockstep loop, 2 s at 1 kHz. A batch is 74 KB with 16 joints and
+/// 160 parameters; 64 of them keep the feed's shared memory (74 KB × 66 × 17
+/// subscribers ≈ 80 MB, touched as used) where the 4-joint layout had it.
+pub const MONITOR_FEED_BUFFER: usize = 64;
+/// Queue depth on the latched, rarely sent services (`plant_info`, `estimate`): a
+/// subscriber wants the last sample, and 1.4–1.7 KB samples × [`MONITOR_BUFFER`] ×
+/// subscribers would reserve ~40 MB each for nothing.
+const LATCHED_BUFFER: usize = 8;
 /// 16 monitors and a spare.
 const MONITOR_FEED_SUBSCRIBERS: usize = 17;
 /// A restarted process may meet its dead predecessor's port before clean-up.
@@ -49,9 +57,9 @@ pub fn validate_session_name(name: &str) -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(HiloError::Usage(format!(
-            "invalid session name `{name}`: use 1-32 characters from A-Z a-z 0-9 _ -"
-        )))
+        Err(WireError::SessionName {
+            name: name.to_string(),
+        })
     }
 }
 
@@ -60,10 +68,11 @@ pub fn session_config(session: &str) -> Result<Config> {
     validate_session_name(session)?;
     let mut cfg = Config::default();
     let prefix = format!("hilo_{session}_");
-    cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| {
-        HiloError::Usage(format!(
-            "session `{session}`: not usable as a file prefix ({e:?})"
-        ))
+    cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| WireError::Name {
+        session: session.to_string(),
+        what: "file prefix",
+        value: prefix.clone(),
+        reason: format!("{e:?}"),
     })?;
     Ok(cfg)
 }
@@ -147,16 +156,19 @@ impl Session {
         }
         let node_name = format!("hilo-{role}");
         let node = NodeBuilder::new()
-            .name(
-                &node_name
-                    .as_str()
-                    .try_into()
-                    .map_err(|e| HiloError::Usage(format!("node name: {e:?}")))?,
-            )
+            .name(&node_name.as_str().try_into().map_err(|e| WireError::Name {
+                session: session.to_string(),
+                what: "node name",
+                value: node_name.clone(),
+                reason: format!("{e:?}"),
+            })?)
             .config(&cfg)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<Svc>()
-            .map_err(|e| HiloError::ipc(format!("node {node_name}"), format!("{e:?}")))?;
+            .map_err(|source| WireError::Node {
+                node: node_name.clone(),
+                source,
+            })?;
         Ok(Session {
             name: session.to_string(),
             cfg,
@@ -182,10 +194,7 @@ impl Session {
         T: std::fmt::Debug + ZeroCopySend,
     {
         let name = service_name(&self.name, leaf);
-        let svc_name: ServiceName = name
-            .as_str()
-            .try_into()
-            .map_err(|e| HiloError::ipc(&name, format!("{e:?}")))?;
+        let svc_name = self.svc_name(&name)?;
         let type_name = unsafe { <T as ZeroCopySend>::type_name() };
         // Every process opens with exactly these settings, so open never asks for more
         // than the creator configured.
@@ -205,33 +214,40 @@ impl Session {
                 .open_or_create()
             {
                 Ok(f) => return Ok(f),
-                Err(e) => {
-                    let text = format!("{e:?}");
-                    if text.contains("IncompatibleTypes") {
-                        return Err(HiloError::ipc(
-                            &name,
-                            format!(
-                                "incompatible message type: this binary speaks `{type_name}` ({} bytes) but the session's \
-                                 service was created with another type or layout (a different hilo version?)",
-                                std::mem::size_of::<T>()
-                            ),
-                        ));
-                    }
+                Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    PublishSubscribeOpenError::IncompatibleTypes,
+                )) => {
+                    return Err(WireError::IncompatibleType {
+                        service: name,
+                        type_name,
+                        size: std::mem::size_of::<T>(),
+                    });
+                }
+                Err(source) => {
                     // Creation races between processes starting together: retry briefly.
-                    last_err = Some(text);
+                    last_err = Some(source);
                     std::thread::sleep(Duration::from_millis(20));
                 }
             }
         }
-        Err(HiloError::ipc(&name, last_err.unwrap_or_default()))
+        Err(WireError::PubSub {
+            service: name,
+            source: last_err.expect("three attempts failed"),
+        })
+    }
+
+    fn svc_name(&self, name: &str) -> Result<ServiceName> {
+        name.try_into().map_err(|e| WireError::Name {
+            session: self.name.clone(),
+            what: "service name",
+            value: name.to_string(),
+            reason: format!("{e:?}"),
+        })
     }
 
     fn event(&self, leaf: &str) -> Result<EventSvc> {
         let name = service_name(&self.name, leaf);
-        let svc_name: ServiceName = name
-            .as_str()
-            .try_into()
-            .map_err(|e| HiloError::ipc(&name, format!("{e:?}")))?;
+        let svc_name = self.svc_name(&name)?;
         let mut last_err = None;
         for _ in 0..3 {
             match self
@@ -244,13 +260,16 @@ impl Session {
                 .open_or_create()
             {
                 Ok(f) => return Ok(f),
-                Err(e) => {
-                    last_err = Some(format!("{e:?}"));
+                Err(source) => {
+                    last_err = Some(source);
                     std::thread::sleep(Duration::from_millis(20));
                 }
             }
         }
-        Err(HiloError::ipc(&name, last_err.unwrap_or_default()))
+        Err(WireError::Event {
+            service: name,
+            source: last_err.expect("three attempts failed"),
+        })
     }
 
     pub fn state(&self) -> Result<PubSub<StateMsg>> {
@@ -265,12 +284,12 @@ impl Session {
     }
     /// Latched: history 1, so a late joiner gets the plant's description.
     pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
-        self.pubsub("plant_info", 1)
+        self.pubsub_sized("plant_info", 1, MAX_SUBSCRIBERS, LATCHED_BUFFER)
     }
     /// Latched (history 1), published by the plant: the last Θ̂ a controller sent,
     /// kept while controllers come and go (`controller --resume`).
     pub fn estimate(&self) -> Result<PubSub<TelemetryMsg>> {
-        self.pubsub("estimate", 1)
+        self.pubsub_sized("estimate", 1, MAX_SUBSCRIBERS, LATCHED_BUFFER)
     }
     /// Plant (tap thread) → monitors: the loop's state, torque and telemetry in batches
     /// of [`crate::messages::MONITOR_BATCH`], so the hot services keep one subscriber each however
@@ -296,7 +315,10 @@ pub fn publisher<T: std::fmt::Debug + ZeroCopySend>(svc: &PubSub<T>, name: &str)
     svc.publisher_builder()
         .max_loaned_samples(2)
         .create()
-        .map_err(|e| HiloError::ipc(name, format!("cannot create publisher: {e:?}")))
+        .map_err(|source| WireError::Publisher {
+            service: name.to_string(),
+            source,
+        })
 }
 
 /// Create a subscriber with the given queue depth, naming the service on failure.
@@ -308,14 +330,37 @@ pub fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
     svc.subscriber_builder()
         .buffer_size(buffer.clamp(1, svc.static_config().subscriber_max_buffer_size()))
         .create()
-        .map_err(|e| HiloError::ipc(name, format!("cannot create subscriber: {e:?}")))
+        .map_err(|source| WireError::Subscriber {
+            service: name.to_string(),
+            source,
+        })
+}
+
+/// Create a notifier on an event service, naming the service on failure.
+pub fn notifier(svc: &EventSvc, name: &str) -> Result<Notif> {
+    svc.notifier_builder()
+        .create()
+        .map_err(|source| WireError::Notifier {
+            service: name.to_string(),
+            source,
+        })
+}
+
+/// Create a listener on an event service, naming the service on failure.
+pub fn listener(svc: &EventSvc, name: &str) -> Result<Listen> {
+    svc.listener_builder()
+        .create()
+        .map_err(|source| WireError::Listener {
+            service: name.to_string(),
+            source,
+        })
 }
 
 /// Publish a copy of `msg`; returns how many subscribers received it.
 #[inline]
 pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(p: &Pub<T>, msg: T) -> Result<usize> {
     p.send_copy(msg)
-        .map_err(|e| HiloError::ipc("publish", format!("{e:?}")))
+        .map_err(|source| WireError::Send { source })
 }
 
 #[cfg(test)]
@@ -327,8 +372,10 @@ mod tests {
         assert!(validate_session_name("default").is_ok());
         assert!(validate_session_name("ci-42_a").is_ok());
         for bad in ["", "a/b", "sp ace", "dots.no", &"x".repeat(33), "ümlaut"] {
-            let e = validate_session_name(bad).unwrap_err().to_string();
-            assert!(e.contains("invalid session name"), "{bad}: {e}");
+            let e = validate_session_name(bad).unwrap_err();
+            assert!(matches!(e, WireError::SessionName { .. }), "{bad}: {e}");
+            assert!(e.is_usage());
+            assert!(e.to_string().contains("invalid session name"), "{bad}: {e}");
         }
     }
 

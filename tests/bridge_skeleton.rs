@@ -1,0 +1,99 @@
+//! The bridge skeleton (examples/bridge-skeleton) plays the plant against a real
+//! `hilo controller` in lockstep: 1000 cycles, every one answered; and it depends on
+//! hilo-wire alone.
+
+mod common;
+use common::*;
+
+use std::time::{Duration, Instant};
+
+use hilo_bridge_skeleton::{run, Options};
+
+#[test]
+fn the_skeleton_runs_1000_lockstep_cycles_against_hilo_controller_with_none_lost() {
+    let s = session("bridge");
+    let mut ctl = role(&["controller", "--session", &s, "--wait", "spin"]);
+    let pgid = ctl.id();
+    let opt = Options {
+        session: s.clone(),
+        joints: 4,
+        cycles: 1000,
+        timeout: Duration::from_secs(20),
+        ..Options::default()
+    };
+    let report = run(&opt);
+    // The final state ends the controller.
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(st) = ctl.try_wait().unwrap() {
+            break Some(st);
+        }
+        if t0.elapsed() > Duration::from_secs(10) {
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    if status.is_none() {
+        kill_group(pgid);
+    }
+    let out = ctl.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    let r = report.unwrap_or_else(|e| panic!("bridge: {e}\ncontroller: {err}"));
+    assert_eq!(r.cycles, 1000, "{r:?}");
+    assert_eq!(
+        (r.answered, r.lost, r.rejected),
+        (1000, 0, 0),
+        "{r:?}\n{err}"
+    );
+    assert_eq!((r.stale, r.duplicate), (0, 0), "{r:?}");
+    let st = status.expect("the final state must end the controller");
+    assert!(st.success(), "controller failed: {err}");
+    assert!(err.contains("done: 1000 cycles"), "{err}");
+}
+
+/// The crates a bridge must not pull in (CLI, config, plotting, TUI, recording, stats).
+const FORBIDDEN: [&str; 6] = [
+    "clap",
+    "toml",
+    "plotters",
+    "ratatui",
+    "mcap",
+    "hdrhistogram",
+];
+
+#[test]
+fn the_skeleton_depends_on_hilo_wire_alone() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["tree", "--offline", "-e", "normal", "--prefix", "none"])
+        .args(["-p", "hilo-bridge-skeleton", "--format", "{p}"])
+        .current_dir(root())
+        .output()
+        .expect("run cargo tree");
+    assert!(
+        out.status.success(),
+        "cargo tree: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tree = String::from_utf8_lossy(&out.stdout);
+    let names: Vec<&str> = tree
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert!(names.contains(&"hilo-wire"), "{tree}");
+    assert!(names.contains(&"iceoryx2"), "{tree}");
+    for bad in FORBIDDEN {
+        assert!(!names.contains(&bad), "{bad} in the bridge's tree:\n{tree}");
+    }
+    let workspace: Vec<&&str> = names
+        .iter()
+        .filter(|n| {
+            n.starts_with("hilo") || ["shared", "plant", "controller", "monitor"].contains(n)
+        })
+        .collect();
+    assert_eq!(
+        workspace,
+        [&"hilo-bridge-skeleton", &"hilo-wire"],
+        "only hilo-wire of the workspace"
+    );
+}

@@ -1,0 +1,30 @@
+//! hilo's wire contract: everything a process needs to take part in a hilo loop —
+//! the messages, the service names and session, the cycle protocol as state machines,
+//! and typed IPC errors. A hardware bridge or a user's controller depends on this
+//! crate alone (iceoryx2, serde, thiserror, libc; no CLI, plotting or recording
+//! crates).
+//!
+//! # n joints: fixed arrays and a count, not iceoryx2 slices
+//!
+//! Every message has one fixed size: joint vectors are `[f64; MAX_JOINTS]` (16) with
+//! the valid count in `n_joints`, parameter vectors `[f64; MAX_PARAMS]` (160, ten per
+//! link) with `n_theta`. iceoryx2 slices (`publish_subscribe::<[T]>()` with a header)
+//! would send only n entries, but a service is then sized by its publisher's
+//! `initial_max_slice_len`, a re-allocating publisher changes segment under the
+//! subscribers, every message needs a header type and `loan_slice_uninit`, and the
+//! monitor batch (an array of whole cycles) could not be one sample. Fixed arrays keep
+//! the contract a plain `repr(C)` struct that any language maps field by field (Python
+//! `ctypes`), keep `send_copy`, and cost the 4-joint loop copying ~0.5 KB instead of
+//! ~0.2 KB per state — measured, not felt, in the round trip (docs/performance.md).
+//! Readers use the accessors (`q()`, `tau()`, …: slices of length n) and `check()`
+//! (n ≤ `MAX_JOINTS`, finite values); they never see the padding.
+
+pub mod clock;
+pub mod cycle;
+pub mod error;
+pub mod messages;
+pub mod record;
+pub mod session;
+
+pub use clock::now_ns;
+pub use error::{WireError, WireResult};
