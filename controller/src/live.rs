@@ -139,7 +139,8 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
     })
 }
 
-/// What waiting for the plant produced.
+/// What waiting for the plant produced. Not boxed: the hot path allocates nothing.
+#[allow(clippy::large_enum_variant)]
 enum Next {
     State(StateMsg),
     /// SIGINT/SIGTERM.

@@ -49,6 +49,8 @@ const TAP_NICE: i32 = 10;
 const FINAL_TELEMETRY_WAIT_NS: u64 = 200_000_000;
 
 /// One message taken by the hot loop.
+/// Not boxed: the hot path allocates nothing; a torque's slot wastes the difference.
+#[allow(clippy::large_enum_variant)]
 pub enum Tapped {
     State(StateMsg),
     Torque(TorqueMsg),

@@ -79,10 +79,11 @@ impl Robot {
     }
     /// Apply τ for one step (semi-implicit Euler).
     pub fn apply(&mut self, tau: &[f64], dt: f64) {
-        for i in 0..self.n {
-            self.tau[i] = tau[i];
-            self.qd[i] += tau[i] * dt;
-            self.q[i] += self.qd[i] * dt;
+        let n = self.n.min(tau.len());
+        self.tau[..n].copy_from_slice(&tau[..n]);
+        for ((q, qd), t) in self.q.iter_mut().zip(&mut self.qd).zip(&tau[..n]) {
+            *qd += t * dt;
+            *q += *qd * dt;
         }
     }
 }
