@@ -51,49 +51,65 @@ fn the_skeleton_runs_1000_lockstep_cycles_against_hilo_controller_with_none_lost
     assert!(err.contains("done: 1000 cycles"), "{err}");
 }
 
-/// The crates a bridge must not pull in (CLI, config, plotting, TUI, recording, stats).
-const FORBIDDEN: [&str; 6] = [
-    "clap",
-    "toml",
-    "plotters",
-    "ratatui",
-    "mcap",
-    "hdrhistogram",
+/// The crates a bridge must not pull in (CLI, plotting, TUI, recording, statistics).
+const FORBIDDEN: [&str; 5] = ["clap", "plotters", "ratatui", "mcap", "hdrhistogram"];
+/// What hilo-wire may add to iceoryx2's own tree (which brings toml for its config).
+const WIRE_OWN: [&str; 11] = [
+    "hilo-bridge-skeleton",
+    "hilo-wire",
+    "serde",
+    "serde_core",
+    "serde_derive",
+    "thiserror",
+    "thiserror-impl",
+    "libc",
+    "proc-macro2",
+    "quote",
+    "syn",
 ];
 
-#[test]
-fn the_skeleton_depends_on_hilo_wire_alone() {
+/// Package names in the normal-dependency tree of `pkg`.
+fn tree(pkg: &str) -> Vec<String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
         .args(["tree", "--offline", "-e", "normal", "--prefix", "none"])
-        .args(["-p", "hilo-bridge-skeleton", "--format", "{p}"])
+        .args(["-p", pkg, "--format", "{p}"])
         .current_dir(root())
         .output()
         .expect("run cargo tree");
     assert!(
         out.status.success(),
-        "cargo tree: {}",
+        "cargo tree -p {pkg}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let tree = String::from_utf8_lossy(&out.stdout);
-    let names: Vec<&str> = tree
+    String::from_utf8_lossy(&out.stdout)
         .lines()
-        .filter_map(|l| l.split_whitespace().next())
-        .collect();
-    assert!(names.contains(&"hilo-wire"), "{tree}");
-    assert!(names.contains(&"iceoryx2"), "{tree}");
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .collect()
+}
+
+#[test]
+fn the_skeleton_depends_on_hilo_wire_alone() {
+    let bridge = tree("hilo-bridge-skeleton");
+    let iceoryx2 = tree("iceoryx2");
+    assert!(bridge.iter().any(|n| n == "hilo-wire"), "{bridge:?}");
     for bad in FORBIDDEN {
-        assert!(!names.contains(&bad), "{bad} in the bridge's tree:\n{tree}");
+        assert!(
+            !bridge.iter().any(|n| n == bad),
+            "{bad} in the bridge's tree: {bridge:?}"
+        );
     }
-    let workspace: Vec<&&str> = names
+    let added: Vec<&String> = bridge
         .iter()
-        .filter(|n| {
-            n.starts_with("hilo") || ["shared", "plant", "controller", "monitor"].contains(n)
-        })
+        .filter(|n| !iceoryx2.contains(n) && !n.starts_with("unicode-ident"))
         .collect();
-    assert_eq!(
-        workspace,
-        [&"hilo-bridge-skeleton", &"hilo-wire"],
-        "only hilo-wire of the workspace"
-    );
+    for n in &added {
+        assert!(
+            WIRE_OWN.contains(&n.as_str()),
+            "`{n}` is in the bridge's tree and not iceoryx2's: {added:?}"
+        );
+    }
+    assert!(!added
+        .iter()
+        .any(|n| ["shared", "plant", "controller", "monitor", "hilo"].contains(&n.as_str())));
 }
