@@ -207,3 +207,52 @@ pub const TOPIC_TELEMETRY: &str = "/telemetry";
 pub const TOPIC_STATS: &str = "/stats";
 pub const TOPIC_PLANT_INFO: &str = "/plant_info";
 pub const TOPIC_GAP: &str = "/gap";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hilo_wire::messages::{PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg};
+
+    /// The property names of a record as serde writes it.
+    fn keys<T: Serialize>(rec: &T) -> Vec<String> {
+        match serde_json::to_value(rec).unwrap() {
+            Value::Object(m) => m.keys().cloned().collect(),
+            v => panic!("not an object: {v}"),
+        }
+    }
+
+    #[test]
+    fn every_schema_names_exactly_the_fields_of_its_record() {
+        let gap = GapRec {
+            stream: "state".into(),
+            run_id: 0,
+            after_seq: 0,
+            next_seq: 0,
+            missing: 0,
+            drained: 0,
+            t_ns: 0,
+        };
+        let records = [
+            (TOPIC_STATE, keys(&StateRec::from(&StateMsg::with_joints(4)))),
+            (TOPIC_TORQUE, keys(&TorqueRec::from(&TorqueMsg::zeroed()))),
+            (TOPIC_TELEMETRY, keys(&TelemetryRec::from(&TelemetryMsg::zeroed()))),
+            (TOPIC_STATS, keys(&StatsRec::from(&StatsMsg::zeroed(1)))),
+            (TOPIC_PLANT_INFO, keys(&PlantInfoRec::from(&PlantInfoMsg::zeroed()))),
+            (TOPIC_GAP, keys(&gap)),
+        ];
+        let schemas = schemas();
+        assert_eq!(schemas.len(), records.len());
+        for (topic, mut fields) in records {
+            let (_, _, schema) = schemas.iter().find(|(t, _, _)| *t == topic).unwrap();
+            let mut props: Vec<String> = schema["properties"]
+                .as_object()
+                .unwrap()
+                .keys()
+                .cloned()
+                .collect();
+            props.sort();
+            fields.sort();
+            assert_eq!(props, fields, "{topic}: schema and record disagree");
+        }
+    }
+}
