@@ -233,11 +233,20 @@ mod tests {
             t_ns: 0,
         };
         let records = [
-            (TOPIC_STATE, keys(&StateRec::from(&StateMsg::with_joints(4)))),
+            (
+                TOPIC_STATE,
+                keys(&StateRec::from(&StateMsg::with_joints(4))),
+            ),
             (TOPIC_TORQUE, keys(&TorqueRec::from(&TorqueMsg::zeroed()))),
-            (TOPIC_TELEMETRY, keys(&TelemetryRec::from(&TelemetryMsg::zeroed()))),
+            (
+                TOPIC_TELEMETRY,
+                keys(&TelemetryRec::from(&TelemetryMsg::zeroed())),
+            ),
             (TOPIC_STATS, keys(&StatsRec::from(&StatsMsg::zeroed(1)))),
-            (TOPIC_PLANT_INFO, keys(&PlantInfoRec::from(&PlantInfoMsg::zeroed()))),
+            (
+                TOPIC_PLANT_INFO,
+                keys(&PlantInfoRec::from(&PlantInfoMsg::zeroed())),
+            ),
             (TOPIC_GAP, keys(&gap)),
         ];
         let schemas = schemas();

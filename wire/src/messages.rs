@@ -147,12 +147,13 @@ pub struct TelemetryMsg {
     pub theta_hat: [f64; MAX_PARAMS],
 }
 
-/// Cycles per [`MonitorBatch`]. With 16 joints and 160 parameters a cycle is ~2.3 KB
-/// in a batch, so 32 cycles (74 KB a batch) keep a monitor feed's shared memory where
-/// the 4-joint layout had it with 64 cycles (see `session::MONITOR_FEED_BUFFER`); at
-/// 300 k cycles/s (lockstep, spinning) that is ~9 k batches/s, still a few % of a core
-/// for the tap thread instead of ~70 ns per monitor per message on the loop.
-pub const MONITOR_BATCH: usize = 32;
+/// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~5 k
+/// batches/s, so fanning out to 16 monitors costs the plant's tap thread a few % of a
+/// core instead of costing the loop ~70 ns per monitor per message. With 16 joints and
+/// 160 parameters a cycle is ~2.3 KB of a batch (148 KB); fewer cycles per batch would
+/// not save memory, only add sends: what the feed reserves is set by the queue depth in
+/// cycles (`session::MONITOR_FEED_BUFFER`).
+pub const MONITOR_BATCH: usize = 64;
 
 /// Plant (tap thread) → monitors: the loop's messages in the order the plant took them,
 /// copied off the hot path (`hilo/<session>/monitor`). The state of a cycle is in the
@@ -520,7 +521,7 @@ mod tests {
             std::mem::size_of::<MonitorBatch>(),
             16 + MONITOR_BATCH * (464 + 192 + 1664)
         );
-        assert_eq!(MONITOR_BATCH, 32, "MonitorBatch/v2 holds 32 cycles");
+        assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v2 holds 64 cycles");
     }
 
     #[test]

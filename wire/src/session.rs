@@ -32,11 +32,15 @@ pub type Listen = Listener<Svc>;
 pub const MONITOR_BUFFER: usize = 1024;
 /// Enough subscribers for the controller plus 16 monitors plus a spare.
 const MAX_SUBSCRIBERS: usize = 24;
-/// Batches a monitor may queue on `hilo/<session>/monitor`: 64 × 32 = 2048 cycles,
-/// 7 ms of a spinning lockstep loop, 2 s at 1 kHz. A batch is 74 KB with 16 joints and
-/// 160 parameters; 64 of them keep the feed's shared memory (74 KB × 66 × 17
-/// subscribers ≈ 80 MB, touched as used) where the 4-joint layout had it.
-pub const MONITOR_FEED_BUFFER: usize = 64;
+/// Batches a monitor may queue on `hilo/<session>/monitor`: 128 × 64 = 8192 cycles,
+/// 27 ms of a spinning lockstep loop, 8 s at 1 kHz — deep enough that a monitor need
+/// wake only every few ms (each wake-up of a monitor on a 2-core machine preempts a
+/// loop process), and that a whole short lockstep run fits while a loaded machine
+/// starves the monitor (a quarter of this depth lost samples in the recording test).
+/// Shared memory: a 16-joint batch is 148 KB, × 130 × 17 subscribers ≈ 330 MB
+/// reserved; iceoryx2 reuses the most recently freed sample first, so what is touched
+/// is what the monitors actually queue (~19 MB for one monitor that lags a full queue).
+pub const MONITOR_FEED_BUFFER: usize = 128;
 /// Queue depth on the latched, rarely sent services (`plant_info`, `estimate`): a
 /// subscriber wants the last sample, and 1.4–1.7 KB samples × [`MONITOR_BUFFER`] ×
 /// subscribers would reserve ~40 MB each for nothing.
