@@ -28,7 +28,7 @@ use hilo_wire::messages::{
     flags, MonitorBatch, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg, MONITOR_BATCH,
 };
 use hilo_wire::now_ns;
-use hilo_wire::session::{self, Pub, Session, Sub, MONITOR_BUFFER};
+use hilo_wire::session::{self, Pub, Session, Sub, TAP_TELEMETRY_BUFFER};
 use iceoryx2::port::update_connections::UpdateConnections;
 use rtrb::{Consumer, Producer, RingBuffer};
 use shared::error::{HiloError, Result};
@@ -171,7 +171,11 @@ impl Relay {
         let n = |leaf: &str| session::service_name(&sess.name, leaf);
         let relay = Relay {
             feed: session::publisher(&sess.monitor_feed()?, &n("monitor"))?,
-            telemetry: session::subscriber(&sess.telemetry()?, &n("telemetry"), MONITOR_BUFFER)?,
+            telemetry: session::subscriber(
+                &sess.telemetry()?,
+                &n("telemetry"),
+                TAP_TELEMETRY_BUFFER,
+            )?,
             estimate: session::publisher(&sess.estimate()?, &n("estimate"))?,
             info: session::publisher(&sess.plant_info()?, &n("plant_info"))?,
             batch: MonitorBatch::empty(),

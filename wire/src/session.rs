@@ -41,6 +41,11 @@ const MAX_SUBSCRIBERS: usize = 24;
 /// reserved; iceoryx2 reuses the most recently freed sample first, so what is touched
 /// is what the monitors actually queue (~19 MB for one monitor that lags a full queue).
 pub const MONITOR_FEED_BUFFER: usize = 128;
+/// Telemetry the plant's tap may queue (it drains every few ms, niced, so a loaded
+/// machine starves it): 4096 cycles, 14 ms of a spinning lockstep loop. 1024 lost a
+/// stretch of a recording when a 16-joint telemetry sample became 5× larger and the
+/// tap's drains slower. Reserved: 1.7 KB × 4098 × subscribers, touched as queued.
+pub const TAP_TELEMETRY_BUFFER: usize = 4096;
 /// Queue depth on the latched, rarely sent services (`plant_info`, `estimate`): a
 /// subscriber wants the last sample, and 1.4–1.7 KB samples × [`MONITOR_BUFFER`] ×
 /// subscribers would reserve ~40 MB each for nothing.
@@ -284,7 +289,7 @@ impl Session {
     }
     /// History 1: a restarted controller (`--resume`) and late monitors get the last Θ̂.
     pub fn telemetry(&self) -> Result<PubSub<TelemetryMsg>> {
-        self.pubsub("telemetry", 1)
+        self.pubsub_sized("telemetry", 1, MAX_SUBSCRIBERS, TAP_TELEMETRY_BUFFER)
     }
     /// Latched: history 1, so a late joiner gets the plant's description.
     pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
