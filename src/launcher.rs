@@ -403,45 +403,25 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     }
     let _ = std::fs::remove_dir_all(&dir);
 
+    let mut plant = plant.for_summary(
+        t_start.elapsed().as_secs_f64(),
+        interrupted,
+        ctrl.compute_ns,
+    );
+    // The run's settings, also when the plant left no report.
+    plant.mode = if sc.run.lockstep { "lockstep" } else { "paced" }.into();
+    plant.rate_hz = sc.run.rate_hz;
     let mut summary = RunSummary {
         scenario: sc.name.clone(),
         robot: sc.robot.kind().as_str().to_string(),
-        controller: sc.controller.kind.as_str().to_string(),
-        mode: if sc.run.lockstep {
-            "lockstep".into()
-        } else {
-            "paced".into()
-        },
+        controller: sc.controller.kind().as_str().to_string(),
         wait: args.wait.as_str().into(),
         session: common.session.clone(),
-        rate_hz: sc.run.rate_hz,
         duration_s: sc.run.duration_s,
-        cycles: plant.cycles,
-        answered_cycles: plant.answered_cycles,
-        deadline_misses: plant.deadline_misses,
-        fallback_cycles: plant.fallback_cycles,
-        rejected_torques: plant.rejected_torques,
-        stale_torques: plant.stale_torques,
-        duplicate_torques: plant.duplicate_torques,
-        repeated_torques: plant.repeated_torques,
+        plant,
         lost_samples: mon.lost_samples,
-        stalls: plant.stalls,
-        steal_ns: plant.steal_ns,
-        wall_s: t_start.elapsed().as_secs_f64(),
-        round_trip_ns: plant.round_trip_ns,
-        transport_out_ns: plant.transport_out_ns,
-        compute_ns: if ctrl.compute_ns.count > 0 {
-            ctrl.compute_ns
-        } else {
-            plant.compute_ns
-        },
-        transport_back_ns: plant.transport_back_ns,
-        wake_latency_ns: plant.wake_latency_ns,
-        period_jitter_ns: plant.period_jitter_ns,
         tracking: ctrl.tracking,
         estimates: ctrl.estimates,
-        final_q: plant.final_q,
-        interrupted,
         failure: failure.clone(),
         manipulability: shared::report::Manipulability {
             mean: ctrl.manipulability_mean,
@@ -450,7 +430,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         update_errors: ctrl.update_errors,
         expectations: Vec::new(),
     };
-    if sc.controller.compare_without_subtask && !args.no_subtask && failure.is_none() {
+    if sc.run.compare_without_subtask && !args.no_subtask && failure.is_none() {
         match compare_without_subtask(args, &common.session) {
             Ok(mean) => {
                 summary.manipulability.mean_with_subtask = Some(summary.manipulability.mean);
@@ -500,7 +480,7 @@ fn check_expectations(sc: &shared::scenario::Scenario, summary: &mut RunSummary)
     if sc.expect.is_empty() {
         return 0;
     }
-    if summary.interrupted {
+    if summary.plant.interrupted {
         // A stopped run did not do what the scenario describes: nothing to judge.
         println!("  expectations: not checked (the run was interrupted)");
         return 0;
@@ -563,6 +543,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
 }
 
 fn print_summary(s: &RunSummary) {
+    let p = &s.plant;
     let row = |name: &str, h: &shared::histogram::Summary| {
         println!(
             "  {name:<16} p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}  (n={})",
@@ -578,24 +559,24 @@ fn print_summary(s: &RunSummary) {
         s.scenario,
         s.controller,
         s.robot,
-        s.mode,
+        p.mode,
         s.wait,
-        s.rate_hz,
-        s.cycles,
-        s.wall_s,
-        s.deadline_misses,
-        s.fallback_cycles,
+        p.rate_hz,
+        p.cycles,
+        p.wall_s,
+        p.deadline_misses,
+        p.fallback_cycles,
         s.lost_samples,
-        s.stalls,
-        fmt_ns(s.steal_ns)
+        p.stalls,
+        fmt_ns(p.steal_ns)
     );
-    row("round trip", &s.round_trip_ns);
-    row("transport out", &s.transport_out_ns);
-    row("compute", &s.compute_ns);
-    row("transport back", &s.transport_back_ns);
-    if s.mode == "paced" {
-        row("wake latency", &s.wake_latency_ns);
-        row("period jitter", &s.period_jitter_ns);
+    row("round trip", &p.round_trip_ns);
+    row("transport out", &p.transport_out_ns);
+    row("compute", &p.compute_ns);
+    row("transport back", &p.transport_back_ns);
+    if p.mode == "paced" {
+        row("wake latency", &p.wake_latency_ns);
+        row("period jitter", &p.period_jitter_ns);
     }
     println!(
         "  tracking (last {:.1} s): joint RMS {:.3e} rad, max {:.3e} rad; task RMS {:.3e} m, final {:.3e} m",

@@ -202,16 +202,19 @@ pub fn run(args: &SoakArgs) -> i32 {
     // when the machine is overloaded (it never slows the loop); its losses are
     // reported, with the stalls and steal time that explain them, not failed on.
     let mut problems = Vec::new();
-    if summary.duplicate_torques > 0 {
-        problems.push(format!("{} duplicated torques", summary.duplicate_torques));
+    if summary.plant.duplicate_torques > 0 {
+        problems.push(format!(
+            "{} duplicated torques",
+            summary.plant.duplicate_torques
+        ));
     }
-    if summary.stale_torques > 0 {
-        problems.push(format!("{} stale torques", summary.stale_torques));
+    if summary.plant.stale_torques > 0 {
+        problems.push(format!("{} stale torques", summary.plant.stale_torques));
     }
-    if summary.answered_cycles != summary.cycles {
+    if summary.plant.answered_cycles != summary.plant.cycles {
         problems.push(format!(
             "{} of {} cycles answered",
-            summary.answered_cycles, summary.cycles
+            summary.plant.answered_cycles, summary.plant.cycles
         ));
     }
     if rss.len() < 3 {
@@ -224,19 +227,19 @@ pub fn run(args: &SoakArgs) -> i32 {
     }
     let report = SoakReport {
         wall_s,
-        cycles: summary.cycles,
-        cycles_per_s: summary.cycles as f64 / wall_s,
-        answered_cycles: summary.answered_cycles,
+        cycles: summary.plant.cycles,
+        cycles_per_s: summary.plant.cycles as f64 / wall_s,
+        answered_cycles: summary.plant.answered_cycles,
         monitor_lost_samples: summary.lost_samples,
-        duplicate_torques: summary.duplicate_torques,
-        repeated_torques: summary.repeated_torques,
-        stale_torques: summary.stale_torques,
-        deadline_misses: summary.deadline_misses,
-        stalls: summary.stalls,
-        steal_ns: summary.steal_ns,
-        round_trip_p50_ns: summary.round_trip_ns.p50,
-        round_trip_p99_ns: summary.round_trip_ns.p99,
-        round_trip_max_ns: summary.round_trip_ns.max,
+        duplicate_torques: summary.plant.duplicate_torques,
+        repeated_torques: summary.plant.repeated_torques,
+        stale_torques: summary.plant.stale_torques,
+        deadline_misses: summary.plant.deadline_misses,
+        stalls: summary.plant.stalls,
+        steal_ns: summary.plant.steal_ns,
+        round_trip_p50_ns: summary.plant.round_trip_ns.p50,
+        round_trip_p99_ns: summary.plant.round_trip_ns.p99,
+        round_trip_max_ns: summary.plant.round_trip_ns.max,
         rss,
         pass: problems.is_empty(),
         problems,

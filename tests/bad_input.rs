@@ -99,15 +99,36 @@ const CASES: &[Case] = &[
     sc("[fallback]\nsafe = \"hope\"\n", "field `fallback.safe`"),
     sc("[run\n", "invalid TOML"),
     sc(
-        "[robot]\n[robot.params]\nm = [1.0, -2.0, 1.0, 1.0]\n",
+        "[robot]\n[robot.params]\npreset = \"table-2.1\"\nm = [1.0, -2.0, 1.0, 1.0]\n",
         "field `robot.params.m[1]`",
     ),
+    sc(
+        "[robot]\n[robot.params]\nm = [1.0, 2.0, 1.0, 1.0]\n",
+        "field `robot.params.l`: missing (no preset given",
+    ),
     // parameter files
-    pf("m = [1.0, 0.0, 1.0, 1.0]\n", "params.toml: field `m[1]`"),
-    pf("l = [1.0, 1.0, 1.0]\n", "params.toml: field `l`"),
-    pf("lc = [0.5, 0.5, 2.0, 0.5]\n", "params.toml: field `lc[2]`"),
+    pf(
+        "preset = \"table-2.1\"\nm = [1.0, 0.0, 1.0, 1.0]\n",
+        "params.toml: field `m[1]`",
+    ),
+    pf(
+        "preset = \"table-2.1\"\nl = [1.0, 1.0, 1.0]\n",
+        "params.toml: field `l`",
+    ),
+    pf(
+        "preset = \"table-2.1\"\nlc = [0.5, 0.5, 2.0, 0.5]\n",
+        "params.toml: field `lc[2]`",
+    ),
     pf("mass = [1.0, 1.0, 1.0, 1.0]\n", "params.toml: field `mass`"),
-    pf("I = [0.1, 0.1, inf, 0.1]\n", "params.toml: field `I[2]`"),
+    pf(
+        "preset = \"table-2.1\"\nI = [0.1, 0.1, inf, 0.1]\n",
+        "params.toml: field `I[2]`",
+    ),
+    // no preset: a custom arm that forgets a field is told which
+    pf(
+        "l = [1.0, 1.0, 1.0, 1.0]\nlc = [0.5, 0.5, 0.5, 0.5]\nm = [1.0, 1.0, 1.0, 1.0]\n",
+        "params.toml: field `I`: missing (no preset given, so every field is required)",
+    ),
     // command-line values
     cli(&["run", "--rate", "0"], "--rate 0"),
     cli(&["run", "--rate", "-5"], "--rate -5"),

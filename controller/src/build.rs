@@ -5,7 +5,7 @@
 use shared::error::{HiloError, Result};
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
-use shared::scenario::{AdaptationConfig, ControllerKind, Scenario, TrajectoryConfig};
+use shared::scenario::{AdaptationConfig, ControllerConfig as Law, Scenario, TrajectoryConfig};
 
 use crate::adaptive_joint::AdaptiveJoint;
 use crate::adaptive_task::AdaptiveTask;
@@ -38,88 +38,103 @@ pub trait LawVisitor {
         L: ControlLaw;
 }
 
-/// Build the scenario's law on its robot and hand both to `v`.
+/// Build the scenario's law on its robot and hand both to `v`. The scenario's
+/// validation guarantees the combinations (a task-space law on planar4 with a
+/// task-space trajectory, impedance with a point), so this is a match on the law.
 pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Result<V::Out> {
-    let c = &sc.controller;
-    let joint = JointTrajectory::from_config(&sc.trajectory, sc.q0);
-    let missing = |what: &str| needs(sc, what);
-    // The adaptive laws need their [adaptation]; fl-pd and impedance have none.
-    let adaptation = match c.kind {
-        ControllerKind::AdaptiveJoint | ControllerKind::AdaptiveTask => Some(
-            c.adaptation
-                .as_ref()
-                .ok_or_else(|| missing("[adaptation]"))?,
-        ),
-        _ => None,
-    };
-    match (&sc.robot, c.kind) {
-        (RobotParams::Planar4(p), ControllerKind::FlPd | ControllerKind::AdaptiveJoint) => Ok(
-            joint_space_law(sc, Planar4::new(p.clone()), joint, adaptation, v),
-        ),
-        (RobotParams::Quanser4(p), ControllerKind::FlPd | ControllerKind::AdaptiveJoint) => Ok(
-            joint_space_law(sc, Quanser4::new(p.clone()), joint, adaptation, v),
-        ),
-        (RobotParams::Planar4(p), ControllerKind::AdaptiveTask) => {
+    let joint = || JointTrajectory::from_config(&sc.trajectory, sc.q0);
+    match (&sc.robot, &sc.controller) {
+        (RobotParams::Planar4(p), Law::FlPd(g)) => Ok(joint_space_law(
+            Planar4::new(p.clone()),
+            g.kp,
+            g.kd,
+            None,
+            joint(),
+            v,
+        )),
+        (RobotParams::Quanser4(p), Law::FlPd(g)) => Ok(joint_space_law(
+            Quanser4::new(p.clone()),
+            g.kp,
+            g.kd,
+            None,
+            joint(),
+            v,
+        )),
+        (RobotParams::Planar4(p), Law::AdaptiveJoint(g)) => {
             let m = Planar4::new(p.clone());
-            let ad = adaptation.ok_or_else(|| missing("[adaptation]"))?;
+            Ok(joint_space_law(
+                m,
+                g.kp,
+                g.kd,
+                Some(&g.adaptation),
+                joint(),
+                v,
+            ))
+        }
+        (RobotParams::Quanser4(p), Law::AdaptiveJoint(g)) => {
+            let m = Quanser4::new(p.clone());
+            Ok(joint_space_law(
+                m,
+                g.kp,
+                g.kd,
+                Some(&g.adaptation),
+                joint(),
+                v,
+            ))
+        }
+        (RobotParams::Planar4(p), Law::AdaptiveTask(c)) => {
+            let m = Planar4::new(p.clone());
             let x0 = m.forward_kinematics(&Vec4::from(sc.q0));
             let tr = TaskTrajectory::from_config(&sc.trajectory, [x0[0], x0[1]])
-                .ok_or_else(|| missing("a task-space trajectory"))?;
-            let mut law = AdaptiveTask::new(
-                m.clone(),
-                c.ks,
-                c.lambda,
-                c.kx,
-                SubTaskLaw::from_config(&c.subtask),
-                ad,
-                tr,
-            );
+                .ok_or_else(|| unsupported(sc))?;
+            let subtask = SubTaskLaw::from_config(&c.subtask());
+            let mut law =
+                AdaptiveTask::new(m.clone(), c.ks, c.lambda, c.kx, subtask, &c.adaptation, tr);
             law.set_subtask_enabled(opts.subtask);
             Ok(v.visit(m, law))
         }
-        (RobotParams::Planar4(p), ControllerKind::Impedance) => {
+        (RobotParams::Planar4(p), Law::Impedance(c)) => {
             let m = Planar4::new(p.clone());
-            let rm = c
-                .reference_model
-                .as_ref()
-                .ok_or_else(|| missing("a reference model"))?;
             let TrajectoryConfig::Point { x } = sc.trajectory else {
-                return Err(missing("a `point` trajectory (X_eq)"));
+                return Err(unsupported(sc));
             };
-            Ok(v.visit(m.clone(), Impedance::new(m, c.ks, c.lambda, rm, x)))
+            let law = Impedance::new(m.clone(), c.ks, c.lambda, &c.reference_model(), x);
+            Ok(v.visit(m, law))
         }
-        // The scenario validation rejects these (the arm is not redundant).
-        (RobotParams::Quanser4(_), ControllerKind::AdaptiveTask | ControllerKind::Impedance) => {
-            Err(missing("the redundant planar4 arm"))
+        (RobotParams::Quanser4(_), Law::AdaptiveTask(_) | Law::Impedance(_)) => {
+            Err(unsupported(sc))
         }
     }
 }
 
-/// The configuration error "controller `kind` needs `what`".
-fn needs(sc: &Scenario, what: &str) -> HiloError {
+/// A combination the scenario's checks reject, reached by a scenario built in code.
+fn unsupported(sc: &Scenario) -> HiloError {
     HiloError::config(
         &sc.file,
-        "controller",
-        format!("controller `{}` needs {what}", sc.controller.kind.as_str()),
+        "controller.kind",
+        format!(
+            "controller `{}` does not run with this robot and trajectory",
+            sc.controller.kind().as_str()
+        ),
     )
 }
 
 /// The joint-space laws, which every robot supports: adaptive-joint when given its
 /// adaptation settings, fl-pd otherwise.
 fn joint_space_law<V, R, const TD: usize, const NP: usize>(
-    sc: &Scenario,
     m: R,
-    joint: JointTrajectory,
+    kp: [f64; 4],
+    kd: [f64; 4],
     adaptation: Option<&AdaptationConfig>,
+    joint: JointTrajectory,
     v: V,
 ) -> V::Out
 where
     V: LawVisitor,
     R: RobotModel<TD, NP> + Clone,
 {
-    let c = &sc.controller;
     match adaptation {
-        Some(ad) => v.visit(m.clone(), AdaptiveJoint::new(m, c.kp, c.kd, ad, joint)),
-        None => v.visit(m.clone(), FlPd::new(m, c.kp, c.kd, joint)),
+        Some(ad) => v.visit(m.clone(), AdaptiveJoint::new(m, kp, kd, ad, joint)),
+        None => v.visit(m.clone(), FlPd::new(m, kp, kd, joint)),
     }
 }

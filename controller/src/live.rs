@@ -67,7 +67,7 @@ pub fn run(args: &LiveArgs) -> Result<()> {
     let mut sc = args.common.load_scenario()?;
     signals::install();
     if args.resume {
-        match (last_published_estimate(&args.common.session)?, sc.controller.adaptation.as_mut()) {
+        match (last_published_estimate(&args.common.session)?, sc.controller.adaptation_mut()) {
             (Some(th), Some(ad)) if th.len() == shared::model::AnyRobot::from_params(&sc.robot).n_params() => {
                 eprintln!("controller: resuming from the last published estimate ({} parameters)", th.len());
                 ad.theta_hat0 = shared::scenario::ThetaHat0::Values(th);
@@ -81,7 +81,7 @@ pub fn run(args: &LiveArgs) -> Result<()> {
                 "controller: --resume: no estimate published in session `{}`; starting from the scenario's",
                 args.common.session
             ),
-            (_, None) => eprintln!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind.as_str()),
+            (_, None) => eprintln!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind().as_str()),
         }
     }
     let opts = BuildOptions {

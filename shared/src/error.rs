@@ -83,4 +83,22 @@ impl From<std::io::Error> for HiloError {
     }
 }
 
+impl From<hilo_model::error::ConfigError> for HiloError {
+    fn from(e: hilo_model::error::ConfigError) -> Self {
+        HiloError::config(e.file, e.field, e.reason)
+    }
+}
+
+impl From<hilo_model::error::ParamsError> for HiloError {
+    fn from(e: hilo_model::error::ParamsError) -> Self {
+        match e {
+            hilo_model::error::ParamsError::UnknownRobot(_)
+            | hilo_model::error::ParamsError::UnknownPreset { .. } => {
+                HiloError::Usage(e.to_string())
+            }
+            other => other.into_config("", "").into(),
+        }
+    }
+}
+
 pub type Result<T> = std::result::Result<T, HiloError>;

@@ -124,37 +124,23 @@ pub struct MonitorReport {
     pub lost_samples: u64,
 }
 
-/// The run summary (`hilo run --summary PATH`).
+/// The run summary (`hilo run --summary PATH`): the plant's report, flattened so its
+/// keys stay at the top level of the JSON, plus what only the launcher and the other
+/// roles know. Where the run has a better figure than the plant alone, the launcher
+/// puts it in `plant` ([`PlantReport::for_summary`]): `wall_s` is the whole run's wall
+/// time, `compute_ns` the controller's own measurement, `interrupted` the launcher's.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct RunSummary {
     pub scenario: String,
     pub robot: String,
     pub controller: String,
-    pub mode: String,
     pub wait: String,
     pub session: String,
-    pub rate_hz: f64,
     pub duration_s: f64,
-    pub cycles: u64,
-    pub answered_cycles: u64,
-    pub deadline_misses: u64,
-    pub fallback_cycles: u64,
-    pub rejected_torques: u64,
-    pub stale_torques: u64,
-    pub duplicate_torques: u64,
-    /// Identical re-answers to re-sent states (benign; see `PlantReport`).
-    #[serde(default)]
-    pub repeated_torques: u64,
+    #[serde(flatten)]
+    pub plant: PlantReport,
+    /// Samples the monitor missed (see `MonitorReport`).
     pub lost_samples: u64,
-    pub stalls: u64,
-    pub steal_ns: u64,
-    pub wall_s: f64,
-    pub round_trip_ns: Summary,
-    pub transport_out_ns: Summary,
-    pub compute_ns: Summary,
-    pub transport_back_ns: Summary,
-    pub wake_latency_ns: Summary,
-    pub period_jitter_ns: Summary,
     pub tracking: Tracking,
     pub estimates: Estimates,
     #[serde(default)]
@@ -162,14 +148,30 @@ pub struct RunSummary {
     /// Cycles the controller's law refused (see `ControllerReport::update_errors`).
     #[serde(default)]
     pub update_errors: u64,
-    #[serde(deserialize_with = "nan_as_null::deserialize")]
-    pub final_q: [f64; 4],
-    pub interrupted: bool,
     /// Set when a role failed; names it and says why.
     pub failure: Option<String>,
     /// The scenario's `[expect]` checks, evaluated on this summary.
     #[serde(default)]
     pub expectations: Vec<crate::expect::Outcome>,
+}
+
+impl PlantReport {
+    /// The plant's report as the summary embeds it: the run's wall time and interrupt
+    /// flag replace the plant's own, and the controller's compute time (measured where
+    /// the law runs) replaces the plant's estimate of it when the controller has one.
+    pub fn for_summary(
+        mut self,
+        wall_s: f64,
+        interrupted: bool,
+        controller_compute_ns: Summary,
+    ) -> PlantReport {
+        self.wall_s = wall_s;
+        self.interrupted = interrupted;
+        if controller_compute_ns.count > 0 {
+            self.compute_ns = controller_compute_ns;
+        }
+        self
+    }
 }
 
 /// Write any report as pretty JSON (atomically: temp file then rename).
@@ -212,5 +214,32 @@ mod nan_tests {
         assert!(back.final_q[0].is_nan() && back.final_q[2].is_nan());
         assert_eq!((back.final_q[1], back.final_q[3]), (1.0, -2.0));
         assert!(back.final_qd.iter().all(|x| x.is_nan()));
+    }
+
+    #[test]
+    fn the_summary_keeps_the_plant_keys_at_the_top_level() {
+        let plant = PlantReport {
+            cycles: 1000,
+            deadline_misses: 3,
+            final_q: [0.5, f64::NAN, 0.0, 0.0],
+            ..Default::default()
+        };
+        let s = RunSummary {
+            scenario: "fl-pd".into(),
+            plant,
+            lost_samples: 2,
+            ..Default::default()
+        };
+        let v = serde_json::to_value(&s).unwrap();
+        assert_eq!(v["cycles"], 1000);
+        assert_eq!(v["deadline_misses"], 3);
+        assert_eq!(v["lost_samples"], 2);
+        assert!(v["round_trip_ns"]["p99"].is_number(), "{v}");
+        assert!(v.get("plant").is_none(), "flattened: {v}");
+        let back: RunSummary = serde_json::from_value(v).unwrap();
+        assert_eq!(back.plant.cycles, 1000);
+        assert_eq!(back.plant.final_q[0], 0.5);
+        assert!(back.plant.final_q[1].is_nan());
+        assert_eq!(back.lost_samples, 2);
     }
 }

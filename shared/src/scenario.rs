@@ -1,244 +1,28 @@
-//! Scenario files: one TOML file per experiment (robot, parameters, rate, duration,
-//! controller and gains, trajectory, initial state, fault policy). Validated like
-//! parameter files: every error names the file, the dotted field and the reason.
+//! Scenario files: one TOML file per experiment. The schema, its parsing and its
+//! checks are the `hilo-scenario` crate; this module resolves a parsed file into what
+//! the roles run: the robot's parameters loaded, a CSV force read, the `[expect]`
+//! table parsed against the run summary's paths.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use crate::error::{HiloError, Result};
-use crate::fields::Fields;
-use crate::params::{RobotKind, RobotParams};
+use crate::error::Result;
+use crate::params::RobotParams;
+use hilo_scenario::file::ScenarioFile;
+
+pub use hilo_scenario::adaptation::{AdaptationConfig, ThetaHat0};
+pub use hilo_scenario::fallback::{FallbackConfig, SafeTorque};
+pub use hilo_scenario::force::{parse_force_csv, ExternalForce};
+pub use hilo_scenario::law::{
+    AdaptiveJointConfig, AdaptiveTaskConfig, ControllerConfig, ControllerKind, FlPdConfig,
+    ImpedanceConfig, ReferenceModel, SubTask,
+};
+pub use hilo_scenario::run::RunConfig;
+pub use hilo_scenario::trajectory::TrajectoryConfig;
 
 /// The scenario `cargo run --release` runs when given none.
 pub const DEFAULT_SCENARIO_NAME: &str = "fl-pd";
 /// Its text, built in so the binary works from any directory.
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../scenarios/fl-pd.toml");
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunConfig {
-    /// Loop rate, Hz (> 0, ≤ 100 kHz).
-    pub rate_hz: f64,
-    /// Run length, s (> 0).
-    pub duration_s: f64,
-    /// RK4 sub-steps per control period (≥ 1).
-    pub substeps: u32,
-    /// No pacing: the plant waits for each torque (deterministic).
-    pub lockstep: bool,
-    /// Torque deadline as a fraction of the period (0 < D/T ≤ 1; default ½).
-    pub deadline_fraction: f64,
-    /// How long before each tick the plant stops sleeping and starts spinning, µs.
-    pub spin_margin_us: f64,
-}
-
-impl RunConfig {
-    pub fn period_ns(&self) -> u64 {
-        (1e9 / self.rate_hz).round() as u64
-    }
-    pub fn dt(&self) -> f64 {
-        1.0 / self.rate_hz
-    }
-    pub fn cycles(&self) -> u64 {
-        (self.duration_s * self.rate_hz).round() as u64
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ControllerKind {
-    /// Feedback linearisation + PD (seed 001 ch. 2, eq. 13).
-    FlPd,
-    /// Adaptive joint-space tracking, Slotine–Li (eqs. 8–9).
-    AdaptiveJoint,
-    /// Adaptive task-space tracking with redundancy resolution (eqs. 2–6).
-    AdaptiveTask,
-    /// Impedance control, task-space regulation (eqs. 10–11).
-    Impedance,
-}
-
-impl ControllerKind {
-    pub const ALL: &'static str = "fl-pd, adaptive-joint, adaptive-task, impedance";
-
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            ControllerKind::FlPd => "fl-pd",
-            ControllerKind::AdaptiveJoint => "adaptive-joint",
-            ControllerKind::AdaptiveTask => "adaptive-task",
-            ControllerKind::Impedance => "impedance",
-        }
-    }
-    /// Task-space laws (need a task trajectory and the redundant planar arm).
-    pub fn is_task_space(&self) -> bool {
-        matches!(
-            self,
-            ControllerKind::AdaptiveTask | ControllerKind::Impedance
-        )
-    }
-    pub fn is_adaptive(&self) -> bool {
-        matches!(
-            self,
-            ControllerKind::AdaptiveJoint | ControllerKind::AdaptiveTask
-        )
-    }
-}
-
-/// Where the adaptive estimate Θ̂ starts.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ThetaHat0 {
-    /// Θ̂(0) = fraction · Θ (the seed uses 0.9).
-    Fraction(f64),
-    /// Explicit values, one per entry of Θ.
-    Values(Vec<f64>),
-}
-
-/// Adaptation law gains and initial estimate (adaptive controllers).
-#[derive(Clone, Debug, PartialEq)]
-pub struct AdaptationConfig {
-    /// Diagonal of Γ, one entry per parameter (all > 0).
-    pub gamma: Vec<f64>,
-    pub theta_hat0: ThetaHat0,
-}
-
-/// The redundancy-resolution sub-task Ψ(q) projected into the null space.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SubTask {
-    /// Ψ = 0.
-    None,
-    /// Ψ = −gain · a aᵀ q (seed eq. 4: gain 0.1, a = [1, −2, −0.9, 1.4]).
-    Linear { gain: f64, a: [f64; 4] },
-    /// Ψ = gain · ∇_q w, w = √det(J Jᵀ) (eqs. 5–6; the sign that increases w).
-    Manipulability { gain: f64 },
-}
-
-/// The impedance reference model `m Ẍ_m + c Ẋ_m + k (X_m − X_eq) = f_ext` (eq. 10).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ReferenceModel {
-    pub mass: f64,
-    pub damping: f64,
-    pub stiffness: f64,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct ControllerConfig {
-    pub kind: ControllerKind,
-    /// FL+PD: K_P. Adaptive joint: K_P of eq. 8 (Λ = K_D⁻¹ K_P).
-    pub kp: [f64; 4],
-    /// FL+PD: K_D. Adaptive joint: K_D of eq. 8 (the gain on s).
-    pub kd: [f64; 4],
-    /// Task-space laws: gain K on the joint-space sliding variable s.
-    pub ks: [f64; 4],
-    /// Task-space laws: λ of eq. 2 (adaptive task) or λ₁ of eq. 11 (impedance), 1/s.
-    pub lambda: f64,
-    /// Adaptive task: optional task-space stiffness through Jᵀ (N/m; 0 = off).
-    pub kx: f64,
-    pub subtask: SubTask,
-    /// Manipulability experiment: the launcher runs the loop again with Ψ = 0.
-    pub compare_without_subtask: bool,
-    /// Adaptive laws only.
-    pub adaptation: Option<AdaptationConfig>,
-    /// Impedance only.
-    pub reference_model: Option<ReferenceModel>,
-}
-
-/// External end-effector force the plant applies (as `Jᵀ f`) and reports, N.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ExternalForce {
-    None,
-    /// `force` from `start_s` on (until `end_s`, if given).
-    Step {
-        start_s: f64,
-        end_s: Option<f64>,
-        force: [f64; 3],
-    },
-    /// `force` during the first `width_s` of every `period_s`, from `start_s` on.
-    PulseTrain {
-        start_s: f64,
-        period_s: f64,
-        width_s: f64,
-        force: [f64; 3],
-    },
-    /// Samples `(t, f)` from a CSV file (`t, fx, fy[, fz]`), linearly interpolated,
-    /// held constant before the first and after the last sample.
-    Samples {
-        file: String,
-        samples: Vec<(f64, [f64; 3])>,
-    },
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum TrajectoryConfig {
-    /// `q_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)` (seed eqs. 7, 12).
-    JointCosine {
-        offset: [f64; 4],
-        amplitude: [f64; 4],
-        omega: [f64; 4],
-        phase: [f64; 4],
-    },
-    /// Hold the initial configuration.
-    Hold,
-    /// Task space: `x_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)`;
-    /// the seed's Type 1 and Type 2 (2.1.1, eq. 1) are presets of this.
-    TaskCosine {
-        offset: [f64; 2],
-        amplitude: [f64; 2],
-        omega: [f64; 2],
-        phase: [f64; 2],
-        /// Blend from the initial end-effector position onto the curve over this
-        /// long (quintic, s; 0 = start on the curve's error directly).
-        approach_s: f64,
-    },
-    /// Task space: a constant point (impedance regulation: X_eq).
-    Point { x: [f64; 2] },
-}
-
-impl TrajectoryConfig {
-    pub fn is_task_space(&self) -> bool {
-        matches!(
-            self,
-            TrajectoryConfig::TaskCosine { .. } | TrajectoryConfig::Point { .. }
-        )
-    }
-
-    /// Seed 001 2.1.1 eq. 1, Type 1: x = 1 + 0.3 cos(πt), y = 3 + 0.3 sin(πt).
-    pub fn task_type1() -> Self {
-        use std::f64::consts::{FRAC_PI_2, PI};
-        TrajectoryConfig::TaskCosine {
-            offset: [1.0, 3.0],
-            amplitude: [0.3, 0.3],
-            omega: [PI, PI],
-            phase: [0.0, -FRAC_PI_2],
-            approach_s: 0.0,
-        }
-    }
-
-    /// Seed 001 2.1.1 eq. 1, Type 2: x = 1 + cos(0.2πt), y = 3.1 + 0.2 sin(πt).
-    pub fn task_type2() -> Self {
-        use std::f64::consts::{FRAC_PI_2, PI};
-        TrajectoryConfig::TaskCosine {
-            offset: [1.0, 3.1],
-            amplitude: [1.0, 0.2],
-            omega: [0.2 * PI, PI],
-            phase: [0.0, -FRAC_PI_2],
-            approach_s: 0.0,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SafeTorque {
-    /// Gravity compensation plus joint damping.
-    GravityDamping,
-    /// Zero torque.
-    Zero,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct FallbackConfig {
-    /// Hold the last good torque for at most this many cycles, then the safe torque.
-    pub hold_cycles: u64,
-    pub safe: SafeTorque,
-    /// Joint damping of the safe torque, N·m·s/rad.
-    pub damping: [f64; 4],
-    /// Per-joint |τ| limit, N·m; a larger torque is rejected.
-    pub torque_limit: [f64; 4],
-}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -271,579 +55,43 @@ impl Scenario {
             return Ok(Scenario::default_scenario());
         };
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| HiloError::config(&label, "(file)", format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            crate::error::HiloError::config(&label, "(file)", format!("cannot read: {e}"))
+        })?;
         Scenario::from_toml_str(&text, &label, path.parent())
     }
 
-    /// Parse scenario text. `base_dir` resolves relative parameter-file paths.
+    /// Parse scenario text. `base_dir` resolves relative parameter and CSV paths.
     pub fn from_toml_str(text: &str, file: &str, base_dir: Option<&Path>) -> Result<Scenario> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            let where_ = e
-                .span()
-                .map(|s| {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-                    format!("line {line}")
-                })
-                .unwrap_or_else(|| "(syntax)".into());
-            HiloError::config(file, where_, format!("invalid TOML: {}", e.message()))
-        })?;
-        let empty = toml::Table::new();
-        let mut top = Fields::new(file, "", &table);
-
+        let mut f = ScenarioFile::parse(text, file)?;
+        f.validate(file)?;
+        let robot = f.robot_params(file, base_dir)?;
+        let check = hilo_scenario::check::Check { file };
+        let external_force = f.external_force.resolve(&check, base_dir)?;
+        // [expect]: what must hold at the end (paths checked now, not after the run).
+        let expect = match &f.expect {
+            Some(t) => crate::expect::parse_table(t, file)?,
+            None => Vec::new(),
+        };
         let stem = Path::new(file)
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or(DEFAULT_SCENARIO_NAME);
-        let name = top.str_opt("name")?.unwrap_or(stem).to_string();
-        let description = top.str_opt("description")?.unwrap_or("").to_string();
-
-        // [robot]
-        let mut robot_f = top.sub("robot", &empty)?;
-        let robot_name = robot_f.str_opt("name")?.unwrap_or("planar4");
-        let kind: RobotKind = robot_name
-            .parse()
-            .map_err(|e: HiloError| robot_f.err("name", e.to_string()))?;
-        let robot = match robot_f.raw("params") {
-            None => RobotParams::load(kind, default_preset(kind))
-                .map_err(|e| robot_f.err("params", e.to_string()))?,
-            Some(toml::Value::String(spec)) => {
-                let resolved = resolve_param_spec(spec, base_dir);
-                RobotParams::load(kind, &resolved).map_err(|e| match e {
-                    // An error inside the parameter file already names that file and field.
-                    HiloError::Config { .. } if resolved.ends_with(".toml") => e,
-                    other => robot_f.err("params", other.to_string()),
-                })?
-            }
-            Some(toml::Value::Table(t)) => {
-                RobotParams::from_table(kind, t, file, &robot_f.path("params."))?
-            }
-            Some(other) => {
-                return Err(robot_f.err(
-                    "params",
-                    format!(
-                        "expected a preset name, a file path or a table, found {}",
-                        other.type_str()
-                    ),
-                ))
-            }
-        };
-        robot_f.finish()?;
-
-        // [run]
-        let mut run_f = top.sub("run", &empty)?;
-        let rate_hz = run_f.positive_or("rate_hz", 1000.0)?;
-        if rate_hz > 100_000.0 {
-            return Err(run_f.err(
-                "rate_hz",
-                format!("{rate_hz} Hz is above the supported 100 kHz"),
-            ));
-        }
-        let duration_s = run_f.positive_or("duration_s", 10.0)?;
-        let substeps = run_f.u64_or("substeps", 1)?;
-        if substeps == 0 || substeps > 1000 {
-            return Err(run_f.err("substeps", format!("must be 1..=1000, got {substeps}")));
-        }
-        let lockstep = run_f.bool_or("lockstep", false)?;
-        let deadline_fraction = run_f.positive_or("deadline_fraction", 0.5)?;
-        if deadline_fraction > 1.0 {
-            return Err(run_f.err(
-                "deadline_fraction",
-                format!("must be in (0, 1], got {deadline_fraction}"),
-            ));
-        }
-        let spin_margin_us = run_f.f64_or("spin_margin_us", 150.0)?;
-        if spin_margin_us < 0.0 {
-            return Err(run_f.err("spin_margin_us", "must be ≥ 0"));
-        }
-        run_f.finish()?;
-        let run = RunConfig {
-            rate_hz,
-            duration_s,
-            substeps: substeps as u32,
-            lockstep,
-            deadline_fraction,
-            spin_margin_us,
-        };
-
-        // [initial]
-        let mut init_f = top.sub("initial", &empty)?;
-        let q0 = init_f.arr_or::<4>("q", [0.0; 4])?;
-        let qd0 = init_f.arr_or::<4>("qd", [0.0; 4])?;
-        init_f.finish()?;
-
-        // [controller]
-        let n_params = match robot.kind() {
-            RobotKind::Planar4 => crate::model::PLANAR4_NP,
-            RobotKind::Quanser4 => crate::model::QUANSER4_NP,
-        };
-        let mut ctl_f = top.sub("controller", &empty)?;
-        let controller = controller_config(&mut ctl_f, n_params)?;
-        ctl_f.finish()?;
-
-        // [trajectory]
-        let mut tr_f = top.sub("trajectory", &empty)?;
-        let trajectory = match tr_f.str_opt("kind")?.unwrap_or("hold") {
-            "joint-cosine" => {
-                let offset = tr_f
-                    .arr_opt::<4>("offset")?
-                    .ok_or_else(|| tr_f.err("offset", "missing"))?;
-                let amplitude = tr_f.arr_or::<4>("amplitude", [0.0; 4])?;
-                let omega = tr_f.arr_or::<4>("omega", [0.0; 4])?;
-                let phase = tr_f.arr_or::<4>("phase", [0.0; 4])?;
-                TrajectoryConfig::JointCosine {
-                    offset,
-                    amplitude,
-                    omega,
-                    phase,
-                }
-            }
-            "hold" => TrajectoryConfig::Hold,
-            kind @ ("task-type1" | "task-type2" | "task-cosine") => {
-                let mut t = match kind {
-                    "task-type1" => TrajectoryConfig::task_type1(),
-                    "task-type2" => TrajectoryConfig::task_type2(),
-                    _ => TrajectoryConfig::TaskCosine {
-                        offset: tr_f
-                            .arr_opt::<2>("offset")?
-                            .ok_or_else(|| tr_f.err("offset", "missing"))?,
-                        amplitude: tr_f.arr_or::<2>("amplitude", [0.0; 2])?,
-                        omega: tr_f.arr_or::<2>("omega", [0.0; 2])?,
-                        phase: tr_f.arr_or::<2>("phase", [0.0; 2])?,
-                        approach_s: 0.0,
-                    },
-                };
-                if let TrajectoryConfig::TaskCosine { approach_s, .. } = &mut t {
-                    *approach_s = tr_f.f64_or("approach_s", 0.0)?;
-                    if *approach_s < 0.0 {
-                        return Err(tr_f.err("approach_s", format!("must be ≥ 0, got {approach_s}")));
-                    }
-                }
-                t
-            }
-            "point" => TrajectoryConfig::Point {
-                x: tr_f
-                    .arr_opt::<2>("x")?
-                    .ok_or_else(|| tr_f.err("x", "missing"))?,
-            },
-            other => {
-                return Err(tr_f.err(
-                    "kind",
-                    format!(
-                        "unknown trajectory `{other}` (known: joint-cosine, hold, task-type1, task-type2, task-cosine, point)"
-                    ),
-                ))
-            }
-        };
-        // A law and its reference must live in the same space.
-        if controller.kind.is_task_space() != trajectory.is_task_space() {
-            let want = if controller.kind.is_task_space() {
-                "a task-space trajectory (task-type1, task-type2, task-cosine, point)"
-            } else {
-                "a joint-space trajectory (joint-cosine, hold)"
-            };
-            return Err(tr_f.err(
-                "kind",
-                format!("controller `{}` needs {want}", controller.kind.as_str()),
-            ));
-        }
-        tr_f.finish()?;
-        if controller.kind.is_task_space() && robot.kind() != RobotKind::Planar4 {
-            // The Quanser arm is not redundant for a position task (seed-errata.md).
-            return Err(HiloError::config(
-                file,
-                "controller.kind",
-                format!(
-                    "controller `{}` is for the redundant planar4 arm, not {}",
-                    controller.kind.as_str(),
-                    robot.kind().as_str()
-                ),
-            ));
-        }
-
-        // [external_force]
-        let mut ef_f = top.sub("external_force", &empty)?;
-        let external_force = external_force_config(&mut ef_f, base_dir)?;
-        ef_f.finish()?;
-
-        // [fallback]
-        let mut fb_f = top.sub("fallback", &empty)?;
-        let hold_cycles = fb_f.u64_or("hold_cycles", 5)?;
-        let safe = match fb_f.str_opt("safe")?.unwrap_or("gravity-damping") {
-            "gravity-damping" => SafeTorque::GravityDamping,
-            "zero" => SafeTorque::Zero,
-            other => {
-                return Err(fb_f.err(
-                    "safe",
-                    format!("unknown safe torque `{other}` (known: gravity-damping, zero)"),
-                ))
-            }
-        };
-        let damping = fb_f.arr_or_scalar::<4>("damping", [2.0; 4])?;
-        if let Some(i) = damping.iter().position(|d| *d < 0.0) {
-            return Err(fb_f.err(&format!("damping[{i}]"), "must be ≥ 0"));
-        }
-        let torque_limit = fb_f.arr_or_scalar::<4>("torque_limit", [10_000.0; 4])?;
-        if let Some(i) = torque_limit.iter().position(|d| *d <= 0.0) {
-            return Err(fb_f.err(&format!("torque_limit[{i}]"), "must be > 0"));
-        }
-        fb_f.finish()?;
-        let fallback = FallbackConfig {
-            hold_cycles,
-            safe,
-            damping,
-            torque_limit,
-        };
-
-        // [expect]: what must hold at the end (paths checked now, not after the run).
-        let expect = match top.table_opt("expect")? {
-            Some(t) => crate::expect::parse_table(t, file)?,
-            None => Vec::new(),
-        };
-
-        top.finish()?;
         Ok(Scenario {
+            name: f.name.unwrap_or_else(|| stem.to_string()),
             expect,
-            name,
             file: file.to_string(),
-            description,
+            description: f.description,
             robot,
-            run,
-            q0,
-            qd0,
-            controller,
-            trajectory,
+            run: f.run,
+            q0: f.initial.q,
+            qd0: f.initial.qd,
+            controller: f.controller,
+            trajectory: f.trajectory,
             external_force,
-            fallback,
+            fallback: f.fallback,
         })
     }
-}
-
-/// `[controller]`: only the keys of the chosen kind are read, so a gain that the
-/// kind does not use is reported as an unknown key rather than silently ignored.
-fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig> {
-    let kind_s = f.str_opt("kind")?.unwrap_or("fl-pd");
-    let kind = match kind_s {
-        "fl-pd" => ControllerKind::FlPd,
-        "adaptive-joint" => ControllerKind::AdaptiveJoint,
-        "adaptive-task" => ControllerKind::AdaptiveTask,
-        "impedance" => ControllerKind::Impedance,
-        other => {
-            return Err(f.err(
-                "kind",
-                format!(
-                    "unknown controller `{other}` (known: {})",
-                    ControllerKind::ALL
-                ),
-            ))
-        }
-    };
-    let mut c = ControllerConfig {
-        kind,
-        kp: [100.0; 4],
-        kd: [20.0; 4],
-        ks: [20.0; 4],
-        lambda: 5.0,
-        kx: 0.0,
-        subtask: SubTask::None,
-        compare_without_subtask: false,
-        adaptation: None,
-        reference_model: None,
-    };
-    let positive4 = |f: &mut Fields, key: &str, default: [f64; 4]| -> Result<[f64; 4]> {
-        let v = f.arr_or_scalar::<4>(key, default)?;
-        if let Some(i) = v.iter().position(|g| *g <= 0.0) {
-            return Err(f.err(
-                &format!("{key}[{i}]"),
-                format!("gain must be > 0, got {}", v[i]),
-            ));
-        }
-        Ok(v)
-    };
-    match kind {
-        ControllerKind::FlPd | ControllerKind::AdaptiveJoint => {
-            c.kp = positive4(f, "kp", c.kp)?;
-            c.kd = positive4(f, "kd", c.kd)?;
-        }
-        ControllerKind::AdaptiveTask | ControllerKind::Impedance => {
-            c.ks = positive4(f, "ks", c.ks)?;
-            c.lambda = f.positive_or("lambda", c.lambda)?;
-        }
-    }
-    if kind == ControllerKind::AdaptiveTask {
-        c.kx = f.f64_or("kx", 0.0)?;
-        if c.kx < 0.0 {
-            return Err(f.err("kx", format!("must be ≥ 0, got {}", c.kx)));
-        }
-        c.subtask = match f.str_opt("subtask")?.unwrap_or("none") {
-            "none" => SubTask::None,
-            "eq4" | "linear" => SubTask::Linear {
-                gain: f.f64_or("subtask_gain", 0.1)?,
-                a: f.arr_or::<4>("subtask_a", [1.0, -2.0, -0.9, 1.4])?,
-            },
-            "manipulability" => SubTask::Manipulability {
-                gain: f.f64_or("subtask_gain", 1.0)?,
-            },
-            other => {
-                return Err(f.err(
-                    "subtask",
-                    format!("unknown sub-task `{other}` (known: none, eq4, manipulability)"),
-                ))
-            }
-        };
-        if let SubTask::Linear { gain, .. } | SubTask::Manipulability { gain } = &c.subtask {
-            if *gain < 0.0 {
-                return Err(f.err("subtask_gain", format!("must be ≥ 0, got {gain}")));
-            }
-        }
-        c.compare_without_subtask = f.bool_or("compare_without_subtask", false)?;
-        if c.compare_without_subtask && c.subtask == SubTask::None {
-            return Err(f.err(
-                "compare_without_subtask",
-                "needs a sub-task to compare against (set `subtask`)",
-            ));
-        }
-    }
-    if kind.is_adaptive() {
-        let gamma = vec_or_scalar(f, "gamma", n_params, 1.0)?;
-        if let Some(i) = gamma.iter().position(|g| *g <= 0.0) {
-            return Err(f.err(
-                &format!("gamma[{i}]"),
-                format!("gain must be > 0, got {}", gamma[i]),
-            ));
-        }
-        let theta_hat0 = match (f.has("theta_hat0"), f.has("theta_hat0_fraction")) {
-            (true, true) => {
-                return Err(f.err(
-                    "theta_hat0",
-                    "give either theta_hat0 or theta_hat0_fraction, not both",
-                ))
-            }
-            (true, false) => ThetaHat0::Values(vec_or_scalar(f, "theta_hat0", n_params, 0.0)?),
-            (false, _) => {
-                let frac = f.f64_or("theta_hat0_fraction", 0.9)?;
-                if frac < 0.0 {
-                    return Err(f.err("theta_hat0_fraction", format!("must be ≥ 0, got {frac}")));
-                }
-                ThetaHat0::Fraction(frac)
-            }
-        };
-        c.adaptation = Some(AdaptationConfig { gamma, theta_hat0 });
-    }
-    if kind == ControllerKind::Impedance {
-        let mass = f.positive_or("model_mass", 1.0)?;
-        let damping = f.positive_or("model_damping", 20.0)?;
-        let stiffness = f.positive_or("model_stiffness", 100.0)?;
-        c.reference_model = Some(ReferenceModel {
-            mass,
-            damping,
-            stiffness,
-        });
-    }
-    Ok(c)
-}
-
-/// A list of exactly `n` finite numbers, or one number for all of them.
-fn vec_or_scalar(f: &mut Fields, key: &str, n: usize, default: f64) -> Result<Vec<f64>> {
-    match f.raw(key) {
-        None => Ok(vec![default; n]),
-        Some(toml::Value::Array(items)) => {
-            if items.len() != n {
-                return Err(f.err(
-                    key,
-                    format!(
-                        "expected {n} values (one per parameter), found {}",
-                        items.len()
-                    ),
-                ));
-            }
-            items
-                .iter()
-                .enumerate()
-                .map(|(i, v)| number(f, &format!("{key}[{i}]"), v))
-                .collect()
-        }
-        Some(v) => Ok(vec![number(f, key, v)?; n]),
-    }
-}
-
-fn number(f: &Fields, key: &str, v: &toml::Value) -> Result<f64> {
-    let x = match v {
-        toml::Value::Float(x) => *x,
-        toml::Value::Integer(i) => *i as f64,
-        other => {
-            return Err(f.err(
-                key,
-                format!("expected a number, found {}", other.type_str()),
-            ))
-        }
-    };
-    if !x.is_finite() {
-        return Err(f.err(key, "must be a finite number"));
-    }
-    Ok(x)
-}
-
-/// A force of 2 (planar: fx, fy) or 3 components.
-fn force_vec(f: &mut Fields, key: &str) -> Result<[f64; 3]> {
-    let Some(v) = f.raw(key) else {
-        return Err(f.err(key, "missing"));
-    };
-    let toml::Value::Array(items) = v else {
-        return Err(f.err(
-            key,
-            format!("expected [fx, fy] or [fx, fy, fz], found {}", v.type_str()),
-        ));
-    };
-    if !(2..=3).contains(&items.len()) {
-        return Err(f.err(
-            key,
-            format!("expected 2 or 3 values, found {}", items.len()),
-        ));
-    }
-    let mut out = [0.0; 3];
-    for (i, item) in items.iter().enumerate() {
-        out[i] = number(f, &format!("{key}[{i}]"), item)?;
-    }
-    Ok(out)
-}
-
-fn external_force_config(f: &mut Fields, base_dir: Option<&Path>) -> Result<ExternalForce> {
-    let nonneg = |f: &mut Fields, key: &str| -> Result<f64> {
-        let v = f.f64_or(key, 0.0)?;
-        if v < 0.0 {
-            return Err(f.err(key, format!("must be ≥ 0, got {v}")));
-        }
-        Ok(v)
-    };
-    Ok(match f.str_opt("kind")?.unwrap_or("none") {
-        "none" => ExternalForce::None,
-        "step" => {
-            let start_s = nonneg(f, "start_s")?;
-            let end_s = f.f64_opt("end_s")?;
-            if let Some(e) = end_s {
-                if e <= start_s {
-                    return Err(f.err("end_s", format!("must be > start_s ({start_s}), got {e}")));
-                }
-            }
-            ExternalForce::Step {
-                start_s,
-                end_s,
-                force: force_vec(f, "force")?,
-            }
-        }
-        "pulse-train" => {
-            let start_s = nonneg(f, "start_s")?;
-            let period_s = f.positive_or("period_s", 1.0)?;
-            let width_s = f.positive_or("width_s", 0.5 * period_s)?;
-            if width_s > period_s {
-                return Err(f.err(
-                    "width_s",
-                    format!("must be ≤ period_s ({period_s}), got {width_s}"),
-                ));
-            }
-            ExternalForce::PulseTrain {
-                start_s,
-                period_s,
-                width_s,
-                force: force_vec(f, "force")?,
-            }
-        }
-        "csv" => {
-            let spec = f.str_req("file")?;
-            let path = match base_dir {
-                Some(d) if Path::new(spec).is_relative() => d.join(spec),
-                _ => PathBuf::from(spec),
-            };
-            let label = path.display().to_string();
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| f.err("file", format!("{label}: cannot read: {e}")))?;
-            let samples = parse_force_csv(&text, &label)?;
-            ExternalForce::Samples {
-                file: label,
-                samples,
-            }
-        }
-        other => {
-            return Err(f.err(
-                "kind",
-                format!("unknown external force `{other}` (known: none, step, pulse-train, csv)"),
-            ))
-        }
-    })
-}
-
-/// `t, fx, fy[, fz]` per line; `#` comments, blank lines and one header line allowed;
-/// t strictly increasing. Errors name the CSV file and line.
-pub fn parse_force_csv(text: &str, file: &str) -> Result<Vec<(f64, [f64; 3])>> {
-    let mut out: Vec<(f64, [f64; 3])> = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let nums: std::result::Result<Vec<f64>, _> =
-            cells.iter().map(|c| c.parse::<f64>()).collect();
-        let where_ = format!("line {}", n + 1);
-        let Ok(nums) = nums else {
-            if out.is_empty() && cells.iter().any(|c| c.parse::<f64>().is_err()) && n == 0 {
-                continue; // header
-            }
-            return Err(HiloError::config(
-                file,
-                where_,
-                "expected numbers `t, fx, fy[, fz]`",
-            ));
-        };
-        if !(3..=4).contains(&nums.len()) {
-            return Err(HiloError::config(
-                file,
-                where_,
-                format!(
-                    "expected 3 or 4 columns (t, fx, fy[, fz]), found {}",
-                    nums.len()
-                ),
-            ));
-        }
-        if nums.iter().any(|x| !x.is_finite()) {
-            return Err(HiloError::config(file, where_, "values must be finite"));
-        }
-        if let Some((t_prev, _)) = out.last() {
-            if nums[0] <= *t_prev {
-                return Err(HiloError::config(
-                    file,
-                    where_,
-                    format!("time must increase ({} after {t_prev})", nums[0]),
-                ));
-            }
-        }
-        out.push((nums[0], [nums[1], nums[2], *nums.get(3).unwrap_or(&0.0)]));
-    }
-    if out.is_empty() {
-        return Err(HiloError::config(file, "(file)", "no samples"));
-    }
-    Ok(out)
-}
-
-fn default_preset(kind: RobotKind) -> &'static str {
-    match kind {
-        RobotKind::Planar4 => "table-2.1",
-        RobotKind::Quanser4 => "qarm",
-    }
-}
-
-/// A parameter spec that looks like a relative file path is taken relative to the
-/// scenario file's folder; preset names pass through.
-fn resolve_param_spec(spec: &str, base_dir: Option<&Path>) -> String {
-    let p = Path::new(spec);
-    if spec.ends_with(".toml") && p.is_relative() {
-        if let Some(dir) = base_dir {
-            let joined: PathBuf = dir.join(p);
-            return joined.display().to_string();
-        }
-    }
-    spec.to_string()
 }
 
 #[cfg(test)]
@@ -854,7 +102,7 @@ mod tests {
     fn built_in_scenario_is_valid() {
         let s = Scenario::default_scenario();
         assert_eq!(s.name, "fl-pd");
-        assert_eq!(s.controller.kind, ControllerKind::FlPd);
+        assert_eq!(s.controller.kind(), ControllerKind::FlPd);
         assert!(s.run.cycles() > 0);
     }
 
@@ -964,9 +212,44 @@ mod tests {
                 "field `controller.subtask`: unknown sub-task",
             ),
             (
-                "[controller]\nkind = \"adaptive-task\"\ncompare_without_subtask = true",
-                "field `controller.compare_without_subtask`: needs a sub-task",
+                "[run]\ncompare_without_subtask = true\n[controller]\nkind = \"adaptive-task\"\n[trajectory]\nkind = \"task-type1\"",
+                "field `run.compare_without_subtask`: needs an adaptive-task controller with a sub-task",
             ),
+            (
+                "[run]\ncompare_without_subtask = true",
+                "field `run.compare_without_subtask`: needs an adaptive-task controller",
+            ),
+            (
+                "[controller]\nkind = \"fl-pd\"\ncompare_without_subtask = true",
+                "field `controller.compare_without_subtask`: unknown key",
+            ),
+            (
+                "[controller]\nkp = \"stiff\"",
+                "field `controller.kp`: expected a number or an array of 4 numbers, found string",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-joint\"\nkd = [1, 1, true, 1]",
+                "field `controller.kd[2]`: expected a number, found boolean",
+            ),
+            (
+                "[controller]\nkind = 3",
+                "field `controller.kind`: expected a string, found integer",
+            ),
+            (
+                "[controller]\nkind = \"adaptive-task\"\nsubtask_gain = 1\n[trajectory]\nkind = \"task-type1\"",
+                "field `controller.subtask_gain`: needs a sub-task",
+            ),
+            (
+                "[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"task-type1\"",
+                "field `trajectory.kind`: controller `impedance` needs a `point` trajectory",
+            ),
+            (
+                "[trajectory]\nkind = \"joint-cosine\"\noffset = [0, 0, 0, 0]\nomega = 1",
+                "field `trajectory.omega`: expected an array of 4 numbers, found integer",
+            ),
+            ("[run]\nsubsteps = -2", "field `run.substeps`: must be an integer ≥ 0, got -2"),
+            ("[run]\nlockstep = 1", "field `run.lockstep`: expected true or false, found integer"),
+            ("[expect]\n\"nonsense.path\" = \"<= 1\"", "field `expect.nonsense.path`: unknown summary path"),
             (
                 "[controller]\nkind = \"adaptive-task\"\nlambda = 0",
                 "field `controller.lambda`: must be > 0",
@@ -1080,14 +363,17 @@ mod tests {
         )
         .unwrap();
         assert_eq!(s.trajectory, TrajectoryConfig::task_type1());
+        let ControllerConfig::AdaptiveTask(c) = &s.controller else {
+            panic!("{:?}", s.controller)
+        };
         assert_eq!(
-            s.controller.subtask,
+            c.subtask(),
             SubTask::Linear {
                 gain: 0.1,
                 a: [1.0, -2.0, -0.9, 1.4]
             }
         );
-        let ad = s.controller.adaptation.unwrap();
+        let ad = s.controller.adaptation().unwrap();
         assert_eq!(ad.gamma, vec![2.0; 14]);
         assert_eq!(ad.theta_hat0, ThetaHat0::Fraction(0.9));
         assert_eq!(
@@ -1104,11 +390,64 @@ mod tests {
             None,
         )
         .unwrap();
-        let ad = q.controller.adaptation.unwrap();
+        let ad = q.controller.adaptation().unwrap();
         assert_eq!(
             ad.theta_hat0,
             ThetaHat0::Values(vec![0.5; crate::model::QUANSER4_NP])
         );
+    }
+
+    #[test]
+    fn compare_without_subtask_is_a_run_setting_and_the_old_spelling_still_works() {
+        let law = "[trajectory]\nkind = \"task-type1\"\n[controller]\nkind = \"adaptive-task\"\nsubtask = \"manipulability\"\n";
+        let new = Scenario::from_toml_str(
+            &format!("[run]\ncompare_without_subtask = true\n{law}"),
+            "x.toml",
+            None,
+        )
+        .unwrap();
+        assert!(new.run.compare_without_subtask);
+        let old = Scenario::from_toml_str(
+            &format!("{law}compare_without_subtask = true\n"),
+            "x.toml",
+            None,
+        )
+        .unwrap();
+        assert_eq!(old, new, "the deprecated spelling means the same");
+        let without = Scenario::from_toml_str(law, "x.toml", None).unwrap();
+        assert!(!without.run.compare_without_subtask);
+    }
+
+    #[test]
+    fn every_committed_scenario_loads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                assert!(
+                    !text.contains("[controller]")
+                        || !controller_table(&text).contains("compare_without_subtask"),
+                    "{}: uses the deprecated spelling",
+                    p.display()
+                );
+                let s = Scenario::load(Some(&p)).unwrap_or_else(|e| panic!("{e}"));
+                assert!(s.run.cycles() > 0);
+                n += 1;
+            }
+        }
+        assert!(n >= 8, "{n} scenarios");
+        let m = Scenario::load(Some(&dir.join("manipulability.toml"))).unwrap();
+        assert!(m.run.compare_without_subtask);
+    }
+
+    /// The text of the `[controller]` section.
+    fn controller_table(text: &str) -> &str {
+        let start = text.find("[controller]").unwrap_or(text.len());
+        let rest = &text[start..];
+        let end = rest[1..].find("\n[").map_or(rest.len(), |i| i + 1);
+        &rest[..end]
     }
 
     #[test]

@@ -7,11 +7,18 @@ fn table(src: &str) -> toml::Table {
     toml::from_str(src).expect("test TOML parses")
 }
 
+/// The error of `src` as an override of the robot's default preset (or as written,
+/// if it names a preset itself).
 fn err(kind: RobotKind, src: &str) -> String {
-    match RobotParams::from_table(kind, &table(src), "p.toml", "robot.params.") {
+    let src = if src.contains("preset") {
+        src.to_string()
+    } else {
+        format!("preset = \"{}\"\n{src}", kind.default_preset())
+    };
+    match RobotParams::from_table(kind, &table(&src), "p.toml", "robot.params.") {
         Ok(p) => panic!("expected an error for {src:?}, got {p:?}"),
         Err(e) => {
-            assert_eq!(e.exit_code(), 2);
+            assert_eq!(HiloError::from(e.clone()).exit_code(), 2);
             let s = e.to_string();
             assert!(!s.contains('\n'), "one line: {s}");
             assert!(
@@ -127,20 +134,20 @@ fn overrides_start_from_a_preset() {
     assert_eq!(p.m, [1.0, 2.0, 3.0, 4.0]);
     assert_eq!(p.l, Planar4Params::preset("table-2.3").unwrap().l);
     // l without lc: lc follows l/2; l with lc: as given.
-    let RobotParams::Planar4(p) =
-        RobotParams::from_table(RobotKind::Planar4, &table("l = [2, 2, 2, 2]"), "f", "").unwrap()
-    else {
+    let RobotParams::Planar4(p) = RobotParams::from_table(
+        RobotKind::Planar4,
+        &table("preset = \"table-2.1\"\nl = [2, 2, 2, 2]"),
+        "f",
+        "",
+    )
+    .unwrap() else {
         panic!()
     };
     assert_eq!(p.lc, [1.0; 4]);
-    assert_eq!(
-        p.m,
-        Planar4Params::default().m,
-        "default preset is table-2.1"
-    );
+    assert_eq!(p.m, Planar4Params::default().m, "the rest is table-2.1");
     let RobotParams::Planar4(p) = RobotParams::from_table(
         RobotKind::Planar4,
-        &table("l = [2, 2, 2, 2]\nlc = [0.5, 1, 1.5, 2]"),
+        &table("preset = \"table-2.2\"\nl = [2, 2, 2, 2]\nlc = [0.5, 1, 1.5, 2]"),
         "f",
         "",
     )
@@ -150,7 +157,7 @@ fn overrides_start_from_a_preset() {
     assert_eq!(p.lc, [0.5, 1.0, 1.5, 2.0]);
     let RobotParams::Quanser4(q) = RobotParams::from_table(
         RobotKind::Quanser4,
-        &table("m_L = 0.5\nI4A = 1e-4"),
+        &table("preset = \"qarm\"\nm_L = 0.5\nI4A = 1e-4"),
         "f",
         "",
     )
@@ -176,7 +183,7 @@ fn load_reads_files_and_names_unknown_presets() {
     assert_eq!(p.lc, [0.4, 0.5, 0.2, 0.4]);
 
     let bad = dir.join("bad.toml");
-    std::fs::write(&bad, "m = [1, 2, 3, -4]\n").unwrap();
+    std::fs::write(&bad, "preset = \"table-2.1\"\nm = [1, 2, 3, -4]\n").unwrap();
     let e = RobotParams::load(RobotKind::Planar4, bad.to_str().unwrap())
         .unwrap_err()
         .to_string();
@@ -205,7 +212,7 @@ fn load_reads_files_and_names_unknown_presets() {
         "{e}"
     );
 
-    let e = RobotParams::load(RobotKind::Planar4, "table-9").unwrap_err();
+    let e = HiloError::from(RobotParams::load(RobotKind::Planar4, "table-9").unwrap_err());
     assert_eq!(e.exit_code(), 2);
     assert_eq!(
         e.to_string(),
@@ -223,7 +230,7 @@ fn robot_kind_parses_and_names_unknown_robots() {
     );
     let e = "puma560".parse::<RobotKind>().unwrap_err();
     assert_eq!(
-        e,
+        HiloError::from(e),
         HiloError::Usage("unknown robot `puma560` (expected planar4 or quanser4)".into())
     );
 }
@@ -248,4 +255,94 @@ fn params_round_trip_through_serde_with_seed_names() {
         panic!()
     };
     assert_eq!(again, p);
+}
+
+/// A file that names no preset is the whole model: each field it forgets is named,
+/// never filled in from a seed table.
+#[test]
+fn without_a_preset_every_field_is_required() {
+    let planar =
+        "l = [1, 1, 1, 1]\nlc = [0.5, 0.5, 0.5, 0.5]\nm = [2, 2, 2, 2]\nI = [0.1, 0.1, 0.1, 0.1]";
+    let RobotParams::Planar4(p) =
+        RobotParams::from_table(RobotKind::Planar4, &table(planar), "arm.toml", "").unwrap()
+    else {
+        panic!()
+    };
+    assert_eq!(
+        (p.l, p.lc, p.m, p.inertia),
+        ([1.0; 4], [0.5; 4], [2.0; 4], [0.1; 4])
+    );
+    for key in ["l", "lc", "m", "I"] {
+        let src: Vec<&str> = planar
+            .lines()
+            .filter(|l| !l.starts_with(&format!("{key} ")))
+            .collect();
+        let e =
+            RobotParams::from_table(RobotKind::Planar4, &table(&src.join("\n")), "arm.toml", "")
+                .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "arm.toml: field `{key}`: missing (no preset given, so every field is required)"
+            )
+        );
+        assert_eq!(HiloError::from(e).exit_code(), 2);
+    }
+    // A misspelt field reads as misspelt, not as a missing one.
+    let e = RobotParams::from_table(RobotKind::Planar4, &table("inertia = 1"), "arm.toml", "")
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("arm.toml: field `inertia`: unknown key"),
+        "{e}"
+    );
+
+    // quanser4: the serialised preset is a complete file; drop one field at a time.
+    let full = toml::to_string(&Quanser4Params::default()).unwrap();
+    let RobotParams::Quanser4(q) = RobotParams::from_table(
+        RobotKind::Quanser4,
+        &table(&full),
+        "q.toml",
+        "robot.params.",
+    )
+    .unwrap() else {
+        panic!()
+    };
+    assert_eq!(q, Quanser4Params::default());
+    for line in full.lines() {
+        let key = line.split(" = ").next().unwrap();
+        let src: Vec<&str> = full.lines().filter(|l| *l != line).collect();
+        let e = RobotParams::from_table(
+            RobotKind::Quanser4,
+            &table(&src.join("\n")),
+            "q.toml",
+            "robot.params.",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("q.toml: field `robot.params.{key}`: missing (no preset given, so every field is required)")
+        );
+    }
+}
+
+#[test]
+fn with_a_preset_any_subset_may_be_overridden() {
+    for kind in [RobotKind::Planar4, RobotKind::Quanser4] {
+        for name in kind.presets() {
+            let p = RobotParams::from_table(kind, &table(&format!("preset = \"{name}\"")), "f", "")
+                .unwrap();
+            assert_eq!(p, RobotParams::preset(kind, name).unwrap());
+        }
+    }
+    let RobotParams::Quanser4(q) = RobotParams::from_table(
+        RobotKind::Quanser4,
+        &table("preset = \"qarm\"\nm1 = 2.0"),
+        "f",
+        "",
+    )
+    .unwrap() else {
+        panic!()
+    };
+    assert_eq!((q.m1, q.m2), (2.0, Quanser4Params::default().m2));
 }

@@ -193,7 +193,7 @@ pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
             Ok(s) => out.push(Controller {
                 scenario: f.clone(),
                 name: s.name.clone(),
-                kind: s.controller.kind.as_str().to_string(),
+                kind: s.controller.kind().as_str().to_string(),
                 rate_hz: s.run.rate_hz,
             }),
             Err(e) => eprintln!("hilo bench: skipping {}: {e}", f.display()),

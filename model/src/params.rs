@@ -2,8 +2,10 @@
 //!
 //! A parameter set is either a preset name (`table-2.1` … `table-2.4` for planar4, from
 //! the seed 001 Tables 2.1–2.4; `qarm` / `default` for quanser4) or a TOML table that may
-//! start from a preset (`preset = "table-2.3"`) and override any subset of fields. Every
-//! error is one line naming the file, the field (with index for arrays) and the reason.
+//! start from a preset (`preset = "table-2.3"`) and override any subset of fields, or
+//! name no preset and give every field (a forgotten field is an error, never a silent
+//! preset value). Every error is one line naming the file, the field (with index for
+//! arrays) and the reason.
 
 use std::fmt;
 use std::path::Path;
@@ -11,10 +13,11 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{HiloError, Result};
+use crate::error::{ConfigError, ParamsError};
 
 /// Which robot model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum RobotKind {
     Planar4,
     Quanser4,
@@ -41,14 +44,12 @@ impl RobotKind {
 }
 
 impl FromStr for RobotKind {
-    type Err = HiloError;
-    fn from_str(s: &str) -> Result<Self> {
+    type Err = ParamsError;
+    fn from_str(s: &str) -> Result<Self, ParamsError> {
         match s {
             "planar4" => Ok(RobotKind::Planar4),
             "quanser4" => Ok(RobotKind::Quanser4),
-            _ => Err(HiloError::Usage(format!(
-                "unknown robot `{s}` (expected planar4 or quanser4)"
-            ))),
+            _ => Err(ParamsError::UnknownRobot(s.to_string())),
         }
     }
 }
@@ -229,37 +230,48 @@ impl RobotParams {
 
     /// `spec` is a preset name or a path to a TOML parameter file. It is a file if its
     /// name ends in `.toml` or a file of that name exists; otherwise it must be a preset.
-    pub fn load(kind: RobotKind, spec: &str) -> Result<RobotParams> {
+    pub fn load(kind: RobotKind, spec: &str) -> Result<RobotParams, ParamsError> {
         if spec.ends_with(".toml") || Path::new(spec).is_file() {
-            let text = std::fs::read_to_string(spec)
-                .map_err(|e| HiloError::config(spec, "(file)", format!("cannot read: {e}")))?;
-            let table: toml::Table = toml::from_str(&text)
-                .map_err(|e| HiloError::config(spec, "(syntax)", format!("not valid TOML: {e}")))?;
-            return Self::from_table(kind, &table, spec, "");
+            let text = std::fs::read_to_string(spec).map_err(|source| ParamsError::Read {
+                file: spec.to_string(),
+                source,
+            })?;
+            let table: toml::Table =
+                toml::from_str(&text).map_err(|source| ParamsError::Syntax {
+                    file: spec.to_string(),
+                    source,
+                })?;
+            return Ok(Self::from_table(kind, &table, spec, "")?);
         }
-        Self::preset(kind, spec).ok_or_else(|| {
-            HiloError::Usage(format!(
-                "unknown {kind} parameter preset `{spec}` (known: {}; or a path to a .toml file)",
-                kind.presets().join(", ")
-            ))
+        Self::preset(kind, spec).ok_or_else(|| ParamsError::UnknownPreset {
+            robot: kind.as_str(),
+            name: spec.to_string(),
+            known: kind.presets().join(", "),
         })
     }
 
     /// Build from a TOML table (a whole parameter file, or a table embedded in a scenario
-    /// file): optional `preset`, then overrides; validated. Errors name `file` and the
-    /// field as `field_prefix` + key (e.g. prefix `robot.params.`).
+    /// file): `preset` then overrides of any subset, or no `preset` and every field;
+    /// validated. Errors name `file` and the field as `field_prefix` + key (e.g. prefix
+    /// `robot.params.`).
     pub fn from_table(
         kind: RobotKind,
         table: &toml::Table,
         file: &str,
         field_prefix: &str,
-    ) -> Result<RobotParams> {
+    ) -> Result<RobotParams, ConfigError> {
         let ctx = Ctx {
             file,
             prefix: field_prefix,
         };
         let preset = match table.get("preset") {
-            None => kind.default_preset().to_string(),
+            // Without a preset the table is the whole model: a forgotten field must not
+            // quietly take a seed table's value. Every field is then set from the table,
+            // so which preset the overrides start from does not matter.
+            None => {
+                require_all(table, kind, &ctx)?;
+                kind.default_preset().to_string()
+            }
             Some(toml::Value::String(s)) => s.clone(),
             Some(v) => {
                 return Err(ctx.err(
@@ -287,7 +299,7 @@ impl RobotParams {
 
     /// Check an already-built parameter set (e.g. one constructed in code). `file` names
     /// where it came from for the error message.
-    pub fn validate(&self, file: &str) -> Result<()> {
+    pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
         let ctx = Ctx { file, prefix: "" };
         match self {
             RobotParams::Planar4(p) => validate_planar4(p, &ctx),
@@ -303,8 +315,8 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err(&self, field: &str, reason: impl Into<String>) -> HiloError {
-        HiloError::config(self.file, format!("{}{field}", self.prefix), reason)
+    fn err(&self, field: &str, reason: impl Into<String>) -> ConfigError {
+        ConfigError::new(self.file, format!("{}{field}", self.prefix), reason)
     }
 }
 
@@ -332,7 +344,25 @@ const QUANSER4_KEYS: &[&str] = &[
     "I4L",
 ];
 
-fn check_keys(table: &toml::Table, known: &[&str], ctx: &Ctx) -> Result<()> {
+fn keys_of(kind: RobotKind) -> &'static [&'static str] {
+    match kind {
+        RobotKind::Planar4 => PLANAR4_KEYS,
+        RobotKind::Quanser4 => QUANSER4_KEYS,
+    }
+}
+
+/// A table without `preset` must give every field (unknown keys are reported first,
+/// so a misspelt field reads as misspelt rather than as missing).
+fn require_all(table: &toml::Table, kind: RobotKind, ctx: &Ctx) -> Result<(), ConfigError> {
+    let keys = keys_of(kind);
+    check_keys(table, keys, ctx)?;
+    match keys[1..].iter().find(|k| !table.contains_key(**k)) {
+        Some(k) => Err(ctx.err(k, "missing (no preset given, so every field is required)")),
+        None => Ok(()),
+    }
+}
+
+fn check_keys(table: &toml::Table, known: &[&str], ctx: &Ctx) -> Result<(), ConfigError> {
     for key in table.keys() {
         if !known.contains(&key.as_str()) {
             return Err(ctx.err(
@@ -345,7 +375,7 @@ fn check_keys(table: &toml::Table, known: &[&str], ctx: &Ctx) -> Result<()> {
 }
 
 /// A TOML number (integer or float) as f64; type errors name the field.
-fn number(v: &toml::Value, field: &str, ctx: &Ctx) -> Result<f64> {
+fn number(v: &toml::Value, field: &str, ctx: &Ctx) -> Result<f64, ConfigError> {
     match v {
         toml::Value::Float(x) => Ok(*x),
         toml::Value::Integer(i) => Ok(*i as f64),
@@ -356,7 +386,7 @@ fn number(v: &toml::Value, field: &str, ctx: &Ctx) -> Result<f64> {
     }
 }
 
-fn array4(v: &toml::Value, key: &str, ctx: &Ctx) -> Result<[f64; 4]> {
+fn array4(v: &toml::Value, key: &str, ctx: &Ctx) -> Result<[f64; 4], ConfigError> {
     let arr = match v {
         toml::Value::Array(a) => a,
         other => {
@@ -386,8 +416,8 @@ fn planar4_from_table(
     mut p: Planar4Params,
     table: &toml::Table,
     ctx: &Ctx,
-) -> Result<Planar4Params> {
-    check_keys(table, PLANAR4_KEYS, ctx)?;
+) -> Result<Planar4Params, ConfigError> {
+    check_keys(table, keys_of(RobotKind::Planar4), ctx)?;
     if let Some(v) = table.get("l") {
         p.l = array4(v, "l", ctx)?;
         // The tables give no CoM distance: a new `l` without `lc` keeps lc = l/2.
@@ -406,7 +436,7 @@ fn planar4_from_table(
     Ok(p)
 }
 
-fn finite(x: f64, field: &str, ctx: &Ctx) -> Result<()> {
+fn finite(x: f64, field: &str, ctx: &Ctx) -> Result<(), ConfigError> {
     if x.is_finite() {
         Ok(())
     } else {
@@ -414,7 +444,7 @@ fn finite(x: f64, field: &str, ctx: &Ctx) -> Result<()> {
     }
 }
 
-fn positive(x: f64, field: &str, what: &str, ctx: &Ctx) -> Result<()> {
+fn positive(x: f64, field: &str, what: &str, ctx: &Ctx) -> Result<(), ConfigError> {
     finite(x, field, ctx)?;
     if x > 0.0 {
         Ok(())
@@ -423,7 +453,7 @@ fn positive(x: f64, field: &str, what: &str, ctx: &Ctx) -> Result<()> {
     }
 }
 
-fn validate_planar4(p: &Planar4Params, ctx: &Ctx) -> Result<()> {
+fn validate_planar4(p: &Planar4Params, ctx: &Ctx) -> Result<(), ConfigError> {
     for i in 0..4 {
         positive(
             p.l[i],
@@ -494,8 +524,8 @@ fn quanser4_from_table(
     mut p: Quanser4Params,
     table: &toml::Table,
     ctx: &Ctx,
-) -> Result<Quanser4Params> {
-    check_keys(table, QUANSER4_KEYS, ctx)?;
+) -> Result<Quanser4Params, ConfigError> {
+    check_keys(table, keys_of(RobotKind::Quanser4), ctx)?;
     for (key, _, slot) in quanser4_fields(&mut p) {
         if let Some(v) = table.get(key) {
             *slot = number(v, key, ctx)?;
@@ -505,7 +535,7 @@ fn quanser4_from_table(
     Ok(p)
 }
 
-fn validate_quanser4(p: &Quanser4Params, ctx: &Ctx) -> Result<()> {
+fn validate_quanser4(p: &Quanser4Params, ctx: &Ctx) -> Result<(), ConfigError> {
     let mut copy = p.clone();
     for (key, what, slot) in quanser4_fields(&mut copy) {
         positive(*slot, key, what, ctx)?;

@@ -1,0 +1,259 @@
+//! A scenario file as written: the serde schema of the whole file, how its text is
+//! parsed (errors naming file and dotted key), and the checks across sections.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::check::{Check, Checked};
+use crate::fallback::FallbackConfig;
+use crate::force::ExternalForceFile;
+use crate::law::{ControllerConfig, SubTask};
+use crate::run::RunConfig;
+use crate::serde_error::{from_serde, TAGGED};
+use crate::trajectory::TrajectoryConfig;
+use crate::values::exactly;
+use hilo_model::error::{ConfigError, ParamsError};
+use hilo_model::model::{PLANAR4_NP, QUANSER4_NP};
+use hilo_model::params::{RobotKind, RobotParams};
+
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Default: the file's stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default)]
+    pub robot: RobotSection,
+    #[serde(default)]
+    pub run: RunConfig,
+    #[serde(default)]
+    pub initial: Initial,
+    #[serde(default)]
+    pub controller: ControllerConfig,
+    #[serde(default)]
+    pub trajectory: TrajectoryConfig,
+    #[serde(default)]
+    pub external_force: ExternalForceFile,
+    #[serde(default)]
+    pub fallback: FallbackConfig,
+    /// `[expect]`, parsed by the expectation language (paths of the run summary).
+    #[serde(default)]
+    pub expect: Option<toml::Table>,
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    #[serde(default = "planar4")]
+    pub name: RobotKind,
+    /// A preset name, a parameter file path or an inline table (default: the robot's
+    /// first preset, `table-2.1` / `qarm`).
+    #[serde(default)]
+    pub params: Option<toml::Value>,
+}
+
+fn planar4() -> RobotKind {
+    RobotKind::Planar4
+}
+
+impl Default for RobotSection {
+    fn default() -> Self {
+        RobotSection {
+            name: RobotKind::Planar4,
+            params: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    #[serde(default, deserialize_with = "exactly")]
+    pub q: [f64; 4],
+    #[serde(default, deserialize_with = "exactly")]
+    pub qd: [f64; 4],
+}
+
+/// Where the parameter count Θ of each robot comes from.
+pub fn n_params(kind: RobotKind) -> usize {
+    match kind {
+        RobotKind::Planar4 => PLANAR4_NP,
+        RobotKind::Quanser4 => QUANSER4_NP,
+    }
+}
+
+impl ScenarioFile {
+    /// Parse scenario text. `file` names it in errors. Checks types and keys only;
+    /// [`Self::validate`] checks ranges and the sections against each other.
+    pub fn parse(text: &str, file: &str) -> Result<ScenarioFile, ConfigError> {
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let where_ = e
+                .span()
+                .map(|s| {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}")
+                })
+                .unwrap_or_else(|| "(syntax)".into());
+            ConfigError::new(file, where_, format!("invalid TOML: {}", e.message()))
+        })?;
+        for (section, _) in TAGGED {
+            retag(&mut table, section, file)?;
+        }
+        let mut parsed: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| from_serde(file, e))?;
+        parsed.move_deprecated(file);
+        Ok(parsed)
+    }
+
+    /// `controller.compare_without_subtask` is now `run.compare_without_subtask` (a
+    /// launcher instruction); the old spelling still works, with a note.
+    fn move_deprecated(&mut self, file: &str) {
+        if let ControllerConfig::AdaptiveTask(a) = &mut self.controller {
+            if let Some(v) = a.compare_without_subtask.take() {
+                eprintln!(
+                    "{file}: field `controller.compare_without_subtask`: deprecated, \
+                     write `compare_without_subtask = {v}` under [run]"
+                );
+                self.run.compare_without_subtask |= v;
+            }
+        }
+    }
+
+    /// Range checks of every section, Γ and Θ̂(0) sized for the robot, and the checks
+    /// across sections (a law and its reference in the same space, on a robot that
+    /// can do it).
+    pub fn validate(&mut self, file: &str) -> Checked {
+        let c = Check { file };
+        self.run.validate(&c)?;
+        c.all_finite("initial.q", &self.initial.q)?;
+        c.all_finite("initial.qd", &self.initial.qd)?;
+        self.controller.resolve(n_params(self.robot.name), &c)?;
+        self.trajectory.validate(&c)?;
+        self.fallback.validate(&c)?;
+        self.check_combination(&c)
+    }
+
+    fn check_combination(&self, c: &Check) -> Checked {
+        let kind = self.controller.kind();
+        if kind.is_task_space() != self.trajectory.is_task_space() {
+            let want = if kind.is_task_space() {
+                "a task-space trajectory (task-type1, task-type2, task-cosine, point)"
+            } else {
+                "a joint-space trajectory (joint-cosine, hold)"
+            };
+            return Err(c.err(
+                "trajectory.kind",
+                format!("controller `{}` needs {want}", kind.as_str()),
+            ));
+        }
+        if let ControllerConfig::Impedance(_) = self.controller {
+            if !matches!(self.trajectory, TrajectoryConfig::Point { .. }) {
+                return Err(c.err(
+                    "trajectory.kind",
+                    "controller `impedance` needs a `point` trajectory (X_eq)",
+                ));
+            }
+        }
+        if kind.is_task_space() && self.robot.name != RobotKind::Planar4 {
+            // The Quanser arm is not redundant for a position task (docs/models.md).
+            return Err(c.err(
+                "controller.kind",
+                format!(
+                    "controller `{}` is for the redundant planar4 arm, not {}",
+                    kind.as_str(),
+                    self.robot.name.as_str()
+                ),
+            ));
+        }
+        let has_subtask = match &self.controller {
+            ControllerConfig::AdaptiveTask(a) => a.subtask() != SubTask::None,
+            _ => false,
+        };
+        if self.run.compare_without_subtask && !has_subtask {
+            return Err(c.err(
+                "run.compare_without_subtask",
+                "needs an adaptive-task controller with a sub-task to compare against (set `controller.subtask`)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The robot's parameters: `robot.params` as a preset name, a file (relative to
+    /// `base_dir`) or an inline table.
+    pub fn robot_params(
+        &self,
+        file: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<RobotParams, ConfigError> {
+        let kind = self.robot.name;
+        let here = |e: ParamsError| e.into_config(file, "robot.params");
+        match &self.robot.params {
+            None => RobotParams::load(kind, kind.default_preset()).map_err(here),
+            Some(toml::Value::String(spec)) => {
+                RobotParams::load(kind, &resolve_param_spec(spec, base_dir)).map_err(here)
+            }
+            Some(toml::Value::Table(t)) => RobotParams::from_table(kind, t, file, "robot.params."),
+            Some(other) => Err(ConfigError::new(
+                file,
+                "robot.params",
+                format!(
+                    "expected a preset name, a file path or a table, found {}",
+                    other.type_str()
+                ),
+            )),
+        }
+    }
+}
+
+/// serde's externally tagged enums are spelt `{ variant = { fields } }`; the file
+/// spells them `kind = "variant"` beside the fields. Rewrite one into the other
+/// (`kind` may be left out: the enum's default variant) so that every key inside a
+/// variant keeps its full path in error messages, which serde's internally tagged
+/// enums (buffered) would lose.
+fn retag(table: &mut toml::Table, section: &str, file: &str) -> Result<(), ConfigError> {
+    let Some(toml::Value::Table(t)) = table.get_mut(section) else {
+        return Ok(()); // absent (default) or not a table (serde names the type)
+    };
+    let kind = match t.remove("kind") {
+        None if t.is_empty() => {
+            table.remove(section);
+            return Ok(());
+        }
+        None => default_kind(section).to_string(),
+        Some(toml::Value::String(k)) => k,
+        Some(other) => {
+            return Err(ConfigError::new(
+                file,
+                format!("{section}.kind"),
+                format!("expected a string, found {}", other.type_str()),
+            ))
+        }
+    };
+    let fields = std::mem::take(t);
+    t.insert(kind, toml::Value::Table(fields));
+    Ok(())
+}
+
+fn default_kind(section: &str) -> &'static str {
+    match section {
+        "controller" => "fl-pd",
+        "trajectory" => "hold",
+        _ => "none",
+    }
+}
+
+/// A parameter spec that looks like a relative file path is taken relative to the
+/// scenario file's folder; preset names pass through.
+fn resolve_param_spec(spec: &str, base_dir: Option<&Path>) -> String {
+    let p = Path::new(spec);
+    if spec.ends_with(".toml") && p.is_relative() {
+        if let Some(dir) = base_dir {
+            let joined: PathBuf = dir.join(p);
+            return joined.display().to_string();
+        }
+    }
+    spec.to_string()
+}

@@ -1,0 +1,327 @@
+//! `[controller]`: which law runs and its settings, one variant per law, spelt
+//! `kind = "fl-pd"` (… `adaptive-joint`, `adaptive-task`, `impedance`) in the file.
+//!
+//! A setting of another law is an unknown key (`deny_unknown_fields`), never silently
+//! ignored. To give a law a new setting, add one field (with its `#[serde(default)]`)
+//! to that law's struct below, a range check to its `validate`, and read it in
+//! `controller/src/build.rs`.
+
+use serde::Deserialize;
+
+use crate::adaptation::{AdaptationConfig, AdaptationFields};
+use crate::check::{Check, Checked};
+use crate::values::per_joint;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// Feedback linearisation + PD (seed 001 ch. 2, eq. 13).
+    FlPd,
+    /// Adaptive joint-space tracking, Slotine–Li (eqs. 8–9).
+    AdaptiveJoint,
+    /// Adaptive task-space tracking with redundancy resolution (eqs. 2–6).
+    AdaptiveTask,
+    /// Impedance control, task-space regulation (eqs. 10–11).
+    Impedance,
+}
+
+impl ControllerKind {
+    pub const ALL: &'static str = "fl-pd, adaptive-joint, adaptive-task, impedance";
+
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ControllerKind::FlPd => "fl-pd",
+            ControllerKind::AdaptiveJoint => "adaptive-joint",
+            ControllerKind::AdaptiveTask => "adaptive-task",
+            ControllerKind::Impedance => "impedance",
+        }
+    }
+    /// Task-space laws (need a task trajectory and the redundant planar arm).
+    pub fn is_task_space(&self) -> bool {
+        matches!(
+            self,
+            ControllerKind::AdaptiveTask | ControllerKind::Impedance
+        )
+    }
+    pub fn is_adaptive(&self) -> bool {
+        matches!(
+            self,
+            ControllerKind::AdaptiveJoint | ControllerKind::AdaptiveTask
+        )
+    }
+}
+
+/// The law and its settings. In the file the variant is the `kind` key (see
+/// `file.rs`, which spells the table the way serde's externally tagged enums expect).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerConfig {
+    FlPd(FlPdConfig),
+    AdaptiveJoint(AdaptiveJointConfig),
+    AdaptiveTask(AdaptiveTaskConfig),
+    Impedance(ImpedanceConfig),
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig::FlPd(FlPdConfig::default())
+    }
+}
+
+fn some_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 4]>, D::Error> {
+    crate::values::exactly(d).map(Some)
+}
+
+fn gains_100() -> [f64; 4] {
+    [100.0; 4]
+}
+fn gains_20() -> [f64; 4] {
+    [20.0; 4]
+}
+fn lambda_5() -> f64 {
+    5.0
+}
+
+/// `fl-pd`: τ = M(q)(q̈_d + K_P e + K_D ė) + C q̇ + G (eq. 13).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlPdConfig {
+    #[serde(default = "gains_100", deserialize_with = "per_joint")]
+    pub kp: [f64; 4],
+    #[serde(default = "gains_20", deserialize_with = "per_joint")]
+    pub kd: [f64; 4],
+}
+
+impl Default for FlPdConfig {
+    fn default() -> Self {
+        FlPdConfig {
+            kp: gains_100(),
+            kd: gains_20(),
+        }
+    }
+}
+
+/// `adaptive-joint`: K_P, K_D of eq. 8 (Λ = K_D⁻¹ K_P) and the adaptation of eq. 9.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveJointConfig {
+    #[serde(default = "gains_100", deserialize_with = "per_joint")]
+    pub kp: [f64; 4],
+    #[serde(default = "gains_20", deserialize_with = "per_joint")]
+    pub kd: [f64; 4],
+    #[serde(default)]
+    gamma: Option<crate::values::Values>,
+    #[serde(default)]
+    theta_hat0: Option<crate::values::Values>,
+    #[serde(default)]
+    theta_hat0_fraction: Option<f64>,
+    /// Γ and Θ̂(0) for this robot, set by [`ControllerConfig::resolve`].
+    #[serde(skip)]
+    pub adaptation: AdaptationConfig,
+}
+
+/// Which Ψ(q) the redundancy resolution projects into the null space.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SubTaskKind {
+    #[default]
+    None,
+    /// Ψ = −gain · a aᵀ q (seed eq. 4); `linear` is the same.
+    #[serde(alias = "linear")]
+    Eq4,
+    /// Ψ = gain · ∇_q w (eqs. 5–6).
+    Manipulability,
+}
+
+/// `adaptive-task`: gain K on s, λ of eq. 2, optional task stiffness k_x, the
+/// sub-task Ψ and the adaptation of eq. 3.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveTaskConfig {
+    #[serde(default = "gains_20", deserialize_with = "per_joint")]
+    pub ks: [f64; 4],
+    #[serde(default = "lambda_5")]
+    pub lambda: f64,
+    /// Task-space stiffness through Jᵀ, N/m (0 = off).
+    #[serde(default)]
+    pub kx: f64,
+    #[serde(default)]
+    pub subtask: SubTaskKind,
+    #[serde(default)]
+    subtask_gain: Option<f64>,
+    #[serde(default, deserialize_with = "some_exactly")]
+    subtask_a: Option<[f64; 4]>,
+    #[serde(default)]
+    gamma: Option<crate::values::Values>,
+    #[serde(default)]
+    theta_hat0: Option<crate::values::Values>,
+    #[serde(default)]
+    theta_hat0_fraction: Option<f64>,
+    /// The old place of `run.compare_without_subtask` (still read; see `file.rs`).
+    #[serde(default)]
+    pub(crate) compare_without_subtask: Option<bool>,
+    /// Γ and Θ̂(0) for this robot, set by [`ControllerConfig::resolve`].
+    #[serde(skip)]
+    pub adaptation: AdaptationConfig,
+}
+
+/// `impedance`: gain K on s, λ₁ of eq. 11 and the reference model of eq. 10.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImpedanceConfig {
+    #[serde(default = "gains_20", deserialize_with = "per_joint")]
+    pub ks: [f64; 4],
+    #[serde(default = "lambda_5")]
+    pub lambda: f64,
+    #[serde(default = "model_mass")]
+    pub model_mass: f64,
+    #[serde(default = "model_damping")]
+    pub model_damping: f64,
+    #[serde(default = "model_stiffness")]
+    pub model_stiffness: f64,
+}
+
+fn model_mass() -> f64 {
+    1.0
+}
+fn model_damping() -> f64 {
+    20.0
+}
+fn model_stiffness() -> f64 {
+    100.0
+}
+
+/// The redundancy-resolution sub-task Ψ(q) projected into the null space.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SubTask {
+    /// Ψ = 0.
+    None,
+    /// Ψ = −gain · a aᵀ q (seed eq. 4: gain 0.1, a = [1, −2, −0.9, 1.4]).
+    Linear { gain: f64, a: [f64; 4] },
+    /// Ψ = gain · ∇_q w, w = √det(J Jᵀ) (eqs. 5–6; the sign that increases w).
+    Manipulability { gain: f64 },
+}
+
+/// The impedance reference model `m Ẍ_m + c Ẋ_m + k (X_m − X_eq) = f_ext` (eq. 10).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceModel {
+    pub mass: f64,
+    pub damping: f64,
+    pub stiffness: f64,
+}
+
+impl AdaptiveTaskConfig {
+    /// Ψ with the seed's defaults: eq. 4's gain 0.1 and a, or gain 1 for ∇w.
+    pub fn subtask(&self) -> SubTask {
+        match self.subtask {
+            SubTaskKind::None => SubTask::None,
+            SubTaskKind::Eq4 => SubTask::Linear {
+                gain: self.subtask_gain.unwrap_or(0.1),
+                a: self.subtask_a.unwrap_or([1.0, -2.0, -0.9, 1.4]),
+            },
+            SubTaskKind::Manipulability => SubTask::Manipulability {
+                gain: self.subtask_gain.unwrap_or(1.0),
+            },
+        }
+    }
+
+    fn validate(&self, c: &Check) -> Checked {
+        c.gains("controller.ks", &self.ks)?;
+        c.positive("controller.lambda", self.lambda)?;
+        c.non_negative("controller.kx", self.kx)?;
+        if let Some(g) = self.subtask_gain {
+            if self.subtask == SubTaskKind::None {
+                return Err(c.err(
+                    "controller.subtask_gain",
+                    "needs a sub-task (set `subtask`)",
+                ));
+            }
+            c.non_negative("controller.subtask_gain", g)?;
+        }
+        if let Some(a) = &self.subtask_a {
+            if self.subtask != SubTaskKind::Eq4 {
+                return Err(c.err("controller.subtask_a", "is for `subtask = \"eq4\"` only"));
+            }
+            c.all_finite("controller.subtask_a", a)?;
+        }
+        Ok(())
+    }
+}
+
+impl ImpedanceConfig {
+    pub fn reference_model(&self) -> ReferenceModel {
+        ReferenceModel {
+            mass: self.model_mass,
+            damping: self.model_damping,
+            stiffness: self.model_stiffness,
+        }
+    }
+
+    fn validate(&self, c: &Check) -> Checked {
+        c.gains("controller.ks", &self.ks)?;
+        c.positive("controller.lambda", self.lambda)?;
+        c.positive("controller.model_mass", self.model_mass)?;
+        c.positive("controller.model_damping", self.model_damping)?;
+        c.positive("controller.model_stiffness", self.model_stiffness)
+    }
+}
+
+impl ControllerConfig {
+    pub fn kind(&self) -> ControllerKind {
+        match self {
+            ControllerConfig::FlPd(_) => ControllerKind::FlPd,
+            ControllerConfig::AdaptiveJoint(_) => ControllerKind::AdaptiveJoint,
+            ControllerConfig::AdaptiveTask(_) => ControllerKind::AdaptiveTask,
+            ControllerConfig::Impedance(_) => ControllerKind::Impedance,
+        }
+    }
+
+    /// The adaptive laws' Γ and Θ̂(0) (`None` for the others).
+    pub fn adaptation(&self) -> Option<&AdaptationConfig> {
+        match self {
+            ControllerConfig::AdaptiveJoint(a) => Some(&a.adaptation),
+            ControllerConfig::AdaptiveTask(a) => Some(&a.adaptation),
+            _ => None,
+        }
+    }
+
+    /// As [`Self::adaptation`], to change where Θ̂ starts (e.g. `--resume`).
+    pub fn adaptation_mut(&mut self) -> Option<&mut AdaptationConfig> {
+        match self {
+            ControllerConfig::AdaptiveJoint(a) => Some(&mut a.adaptation),
+            ControllerConfig::AdaptiveTask(a) => Some(&mut a.adaptation),
+            _ => None,
+        }
+    }
+
+    /// Range checks, then Γ and Θ̂(0) sized for a robot with `n_params` parameters.
+    pub fn resolve(&mut self, n_params: usize, c: &Check) -> Checked {
+        match self {
+            ControllerConfig::FlPd(g) => {
+                c.gains("controller.kp", &g.kp)?;
+                c.gains("controller.kd", &g.kd)
+            }
+            ControllerConfig::AdaptiveJoint(a) => {
+                c.gains("controller.kp", &a.kp)?;
+                c.gains("controller.kd", &a.kd)?;
+                let fields = AdaptationFields {
+                    gamma: a.gamma.as_ref(),
+                    theta_hat0: a.theta_hat0.as_ref(),
+                    theta_hat0_fraction: a.theta_hat0_fraction,
+                };
+                a.adaptation = fields.resolve(n_params, c)?;
+                Ok(())
+            }
+            ControllerConfig::AdaptiveTask(a) => {
+                a.validate(c)?;
+                let fields = AdaptationFields {
+                    gamma: a.gamma.as_ref(),
+                    theta_hat0: a.theta_hat0.as_ref(),
+                    theta_hat0_fraction: a.theta_hat0_fraction,
+                };
+                a.adaptation = fields.resolve(n_params, c)?;
+                Ok(())
+            }
+            ControllerConfig::Impedance(i) => i.validate(c),
+        }
+    }
+}

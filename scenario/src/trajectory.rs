@@ -1,0 +1,200 @@
+//! `[trajectory]`: the reference the law tracks, joint or task space (`kind = "…"`).
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use serde::Deserialize;
+
+use crate::values::exactly;
+
+use crate::check::{Check, Checked};
+
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(from = "TrajectoryFile")]
+pub enum TrajectoryConfig {
+    /// `q_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)` (seed eqs. 7, 12).
+    JointCosine {
+        offset: [f64; 4],
+        amplitude: [f64; 4],
+        omega: [f64; 4],
+        phase: [f64; 4],
+    },
+    /// Hold the initial configuration.
+    #[default]
+    Hold,
+    /// Task space: `x_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)`;
+    /// the seed's Type 1 and Type 2 (2.1.1, eq. 1) are presets of this.
+    TaskCosine {
+        offset: [f64; 2],
+        amplitude: [f64; 2],
+        omega: [f64; 2],
+        phase: [f64; 2],
+        /// Blend from the initial end-effector position onto the curve over this
+        /// long (quintic, s; 0 = start on the curve's error directly).
+        approach_s: f64,
+    },
+    /// Task space: a constant point (impedance regulation: X_eq).
+    Point { x: [f64; 2] },
+}
+
+/// The table as written; `task-type1`/`task-type2` name the seed's curves.
+#[derive(Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+enum TrajectoryFile {
+    JointCosine {
+        #[serde(deserialize_with = "exactly")]
+        offset: [f64; 4],
+        #[serde(default, deserialize_with = "exactly")]
+        amplitude: [f64; 4],
+        #[serde(default, deserialize_with = "exactly")]
+        omega: [f64; 4],
+        #[serde(default, deserialize_with = "exactly")]
+        phase: [f64; 4],
+    },
+    Hold {},
+    TaskType1 {
+        #[serde(default)]
+        approach_s: f64,
+    },
+    TaskType2 {
+        #[serde(default)]
+        approach_s: f64,
+    },
+    TaskCosine {
+        #[serde(deserialize_with = "exactly")]
+        offset: [f64; 2],
+        #[serde(default, deserialize_with = "exactly")]
+        amplitude: [f64; 2],
+        #[serde(default, deserialize_with = "exactly")]
+        omega: [f64; 2],
+        #[serde(default, deserialize_with = "exactly")]
+        phase: [f64; 2],
+        #[serde(default)]
+        approach_s: f64,
+    },
+    Point {
+        #[serde(deserialize_with = "exactly")]
+        x: [f64; 2],
+    },
+}
+
+impl From<TrajectoryFile> for TrajectoryConfig {
+    fn from(f: TrajectoryFile) -> Self {
+        let with_approach = |t: TrajectoryConfig, s: f64| match t {
+            TrajectoryConfig::TaskCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+                ..
+            } => TrajectoryConfig::TaskCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+                approach_s: s,
+            },
+            other => other,
+        };
+        match f {
+            TrajectoryFile::JointCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            } => TrajectoryConfig::JointCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            },
+            TrajectoryFile::Hold {} => TrajectoryConfig::Hold,
+            TrajectoryFile::TaskType1 { approach_s } => {
+                with_approach(TrajectoryConfig::task_type1(), approach_s)
+            }
+            TrajectoryFile::TaskType2 { approach_s } => {
+                with_approach(TrajectoryConfig::task_type2(), approach_s)
+            }
+            TrajectoryFile::TaskCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+                approach_s,
+            } => TrajectoryConfig::TaskCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+                approach_s,
+            },
+            TrajectoryFile::Point { x } => TrajectoryConfig::Point { x },
+        }
+    }
+}
+
+impl TrajectoryConfig {
+    /// The `kind` values, for the "unknown trajectory" message.
+    pub const KINDS: &'static str =
+        "joint-cosine, hold, task-type1, task-type2, task-cosine, point";
+
+    pub fn is_task_space(&self) -> bool {
+        matches!(
+            self,
+            TrajectoryConfig::TaskCosine { .. } | TrajectoryConfig::Point { .. }
+        )
+    }
+
+    /// Seed 001 2.1.1 eq. 1, Type 1: x = 1 + 0.3 cos(πt), y = 3 + 0.3 sin(πt).
+    pub fn task_type1() -> Self {
+        TrajectoryConfig::TaskCosine {
+            offset: [1.0, 3.0],
+            amplitude: [0.3, 0.3],
+            omega: [PI, PI],
+            phase: [0.0, -FRAC_PI_2],
+            approach_s: 0.0,
+        }
+    }
+
+    /// Seed 001 2.1.1 eq. 1, Type 2: x = 1 + cos(0.2πt), y = 3.1 + 0.2 sin(πt).
+    pub fn task_type2() -> Self {
+        TrajectoryConfig::TaskCosine {
+            offset: [1.0, 3.1],
+            amplitude: [1.0, 0.2],
+            omega: [0.2 * PI, PI],
+            phase: [0.0, -FRAC_PI_2],
+            approach_s: 0.0,
+        }
+    }
+
+    pub fn validate(&self, c: &Check) -> Checked {
+        let f = |k: &str| format!("trajectory.{k}");
+        match self {
+            TrajectoryConfig::JointCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            } => {
+                c.all_finite(&f("offset"), offset)?;
+                c.all_finite(&f("amplitude"), amplitude)?;
+                c.all_finite(&f("omega"), omega)?;
+                c.all_finite(&f("phase"), phase)
+            }
+            TrajectoryConfig::Hold => Ok(()),
+            TrajectoryConfig::TaskCosine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+                approach_s,
+            } => {
+                c.all_finite(&f("offset"), offset)?;
+                c.all_finite(&f("amplitude"), amplitude)?;
+                c.all_finite(&f("omega"), omega)?;
+                c.all_finite(&f("phase"), phase)?;
+                c.non_negative(&f("approach_s"), *approach_s)
+            }
+            TrajectoryConfig::Point { x } => c.all_finite(&f("x"), x),
+        }
+    }
+}
