@@ -225,6 +225,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     let common = args.common();
     // Validate everything before any process starts.
     let sc = common.load_scenario()?;
+    sc.notes.iter().for_each(|n| eprintln!("{n}"));
     let cfg = session_config(&common.session)?;
     let cleaned = cleanup_dead_nodes(&cfg);
     if cleaned.dead_removed > 0 {

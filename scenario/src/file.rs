@@ -42,6 +42,9 @@ pub struct ScenarioFile {
     /// `[expect]`, parsed by the expectation language (paths of the run summary).
     #[serde(default)]
     pub expect: Option<toml::Table>,
+    /// One line per outdated spelling the file still uses (see `move_deprecated`).
+    #[serde(skip)]
+    pub notes: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -109,14 +112,15 @@ impl ScenarioFile {
     }
 
     /// `controller.compare_without_subtask` is now `run.compare_without_subtask` (a
-    /// launcher instruction); the old spelling still works, with a note.
+    /// launcher instruction); the old spelling still works, with a note in `notes`
+    /// (printed once by `hilo run`, not by each role that reads the file).
     fn move_deprecated(&mut self, file: &str) {
         if let ControllerConfig::AdaptiveTask(a) = &mut self.controller {
             if let Some(v) = a.compare_without_subtask.take() {
-                eprintln!(
+                self.notes.push(format!(
                     "{file}: field `controller.compare_without_subtask`: deprecated, \
                      write `compare_without_subtask = {v}` under [run]"
-                );
+                ));
                 self.run.compare_without_subtask |= v;
             }
         }
@@ -256,4 +260,60 @@ fn resolve_param_spec(spec: &str, base_dir: Option<&Path>) -> String {
         }
     }
     spec.to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parsed(text: &str) -> Result<ScenarioFile, ConfigError> {
+        let mut f = ScenarioFile::parse(text, "t.toml")?;
+        f.validate("t.toml")?;
+        Ok(f)
+    }
+
+    #[test]
+    fn an_empty_file_is_fl_pd_holding_on_planar4() {
+        let f = parsed("").unwrap();
+        assert_eq!(f.controller, ControllerConfig::default());
+        assert_eq!(f.trajectory, TrajectoryConfig::Hold);
+        assert_eq!(f.robot.name, RobotKind::Planar4);
+        assert_eq!(f.run, RunConfig::default());
+        // A section without `kind` is its default variant, with its keys checked.
+        let f = parsed("[controller]\nkp = 50").unwrap();
+        let ControllerConfig::FlPd(g) = f.controller else {
+            panic!("{:?}", f.controller)
+        };
+        assert_eq!((g.kp, g.kd), ([50.0; 4], [20.0; 4]));
+    }
+
+    #[test]
+    fn adaptation_is_sized_for_the_robot() {
+        let f = parsed(
+            "[robot]\nname = \"quanser4\"\n[controller]\nkind = \"adaptive-joint\"\ngamma = 0.5",
+        )
+        .unwrap();
+        let ad = f.controller.adaptation().unwrap();
+        assert_eq!(ad.gamma, vec![0.5; QUANSER4_NP]);
+        let e = parsed("[controller]\nkind = \"adaptive-joint\"\ntheta_hat0 = [1, 2]").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("t.toml: field `controller.theta_hat0`: expected {PLANAR4_NP} values (one per parameter), found 2")
+        );
+    }
+
+    #[test]
+    fn keys_inside_a_law_keep_their_full_path() {
+        let e = parsed("[controller]\nkind = \"impedance\"\nmodel_mass = [1]\n[trajectory]\nkind = \"point\"\nx = [1, 2]")
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `controller.model_mass`: expected a number, found array"
+        );
+        let e = parsed("[controller]\nkind = \"magic\"").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `controller.kind`: unknown controller `magic` (known: fl-pd, adaptive-joint, adaptive-task, impedance)"
+        );
+    }
 }

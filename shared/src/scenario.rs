@@ -40,6 +40,8 @@ pub struct Scenario {
     pub trajectory: TrajectoryConfig,
     pub external_force: ExternalForce,
     pub fallback: FallbackConfig,
+    /// Deprecation notes (one line each) for outdated spellings the file still uses.
+    pub notes: Vec<String>,
 }
 
 impl Scenario {
@@ -90,6 +92,7 @@ impl Scenario {
             trajectory: f.trajectory,
             external_force,
             fallback: f.fallback,
+            notes: f.notes,
         })
     }
 }
@@ -413,7 +416,19 @@ mod tests {
             None,
         )
         .unwrap();
-        assert_eq!(old, new, "the deprecated spelling means the same");
+        assert_eq!(
+            old.notes,
+            ["x.toml: field `controller.compare_without_subtask`: deprecated, write `compare_without_subtask = true` under [run]"]
+        );
+        assert!(new.notes.is_empty());
+        assert_eq!(
+            Scenario {
+                notes: Vec::new(),
+                ..old
+            },
+            new,
+            "the deprecated spelling means the same"
+        );
         let without = Scenario::from_toml_str(law, "x.toml", None).unwrap();
         assert!(!without.run.compare_without_subtask);
     }
