@@ -45,8 +45,8 @@ impl Check<'_> {
         }
         Ok(())
     }
-    /// Gains: finite and > 0 each. `list` says whether the file gave a list (errors
-    /// then name the index) or one number for all (errors name the entry 0).
+    /// Gains: finite and > 0 each, named with the index (entry 0 when the file gave
+    /// one number for all).
     pub fn gains(&self, field: &str, xs: &[f64]) -> Checked {
         self.all_finite(field, xs)?;
         match xs.iter().position(|g| *g <= 0.0) {

@@ -3,8 +3,8 @@
 //!
 //! A setting of another law is an unknown key (`deny_unknown_fields`), never silently
 //! ignored. To give a law a new setting, add one field (with its `#[serde(default)]`)
-//! to that law's struct below, a range check to its `validate`, and read it in
-//! `controller/src/build.rs`.
+//! to that law's struct below, its range check to `ControllerConfig::resolve` (or the
+//! law's `validate`), and read it in `controller/src/build.rs`.
 
 use serde::Deserialize;
 

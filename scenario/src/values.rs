@@ -11,12 +11,6 @@ use serde::Deserialize;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PerJoint<const N: usize>(pub [f64; N]);
 
-impl<const N: usize> PerJoint<N> {
-    pub const fn splat(x: f64) -> Self {
-        PerJoint([x; N])
-    }
-}
-
 impl<'de, const N: usize> Deserialize<'de> for PerJoint<N> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         d.deserialize_any(NumbersVisitor::<Self>::new(Some(N), true))
@@ -57,9 +51,6 @@ impl Values {
             Values::All(x) => std::slice::from_ref(x),
             Values::Each(v) => v,
         }
-    }
-    pub fn is_list(&self) -> bool {
-        matches!(self, Values::Each(_))
     }
 }
 
