@@ -3,10 +3,11 @@
 //! print a results table, write JUnit XML for CI, and exit non-zero on any failure.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use shared::args::WaitMode;
+use hilo_cli::supervise::{Proc, Sink, Spec};
+
+use hilo_cli::WaitMode;
 use shared::expect::Outcome;
 use shared::report::RunSummary;
 use shared::scenario::Scenario;
@@ -96,30 +97,34 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
     };
     let session = format!("hilotest-{}-{idx}", std::process::id());
     let summary_path = dir.join(format!("{idx}-{name}.json"));
-    let mut cmd = Command::new(exe);
-    cmd.arg("run")
-        .arg(file)
-        .arg("--headless")
-        .arg(format!("--session={session}"))
-        .arg(format!("--summary={}", summary_path.display()))
-        .arg(format!("--wait={}", args.wait.as_str()))
-        .stdin(Stdio::null());
+    let mut run = vec![
+        "run".to_string(),
+        file.display().to_string(),
+        "--headless".into(),
+        format!("--session={session}"),
+        format!("--summary={}", summary_path.display()),
+        format!("--wait={}", args.wait.as_str()),
+    ];
     if args.lockstep {
-        cmd.arg("--lockstep");
+        run.push("--lockstep".into());
     }
-    let out = cmd.output();
-    let seconds = t.elapsed().as_secs_f64();
-    let (code, output) = match out {
-        Ok(o) => (
-            o.status.code(),
-            format!(
-                "{}{}",
-                String::from_utf8_lossy(&o.stdout),
-                String::from_utf8_lossy(&o.stderr)
-            ),
-        ),
-        Err(e) => (None, format!("cannot start hilo run: {e}")),
+    let mut spec = Spec::new("hilo run", exe, run);
+    spec.stdout = Sink::Pipe;
+    spec.stderr = Sink::Pipe;
+    // A paced run takes its duration in real time; a hung one must not hang the suite.
+    let timeout = Duration::from_secs_f64(sc.run.duration_s.max(1.0) * 10.0 + 120.0);
+    let (code, output) = match Proc::start(&spec) {
+        Ok(p) => {
+            let f = p.finish(timeout, Duration::from_secs(5));
+            let code = match f.status {
+                Some(s) => s.code(),
+                None => Some(EXIT_TIMED_OUT),
+            };
+            (code, format!("{}{}", f.stdout, f.stderr))
+        }
+        Err(e) => (None, e.to_string()),
     };
+    let seconds = t.elapsed().as_secs_f64();
     let summary: Option<RunSummary> = std::fs::read_to_string(&summary_path)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
@@ -147,6 +152,10 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
         (Some(3), _) if !failed.is_empty() => {
             Some(format!("expectation failed: {}", failed.join("; ")))
         }
+        (Some(EXIT_TIMED_OUT), _) => Some(format!(
+            "hilo run timed out after {:.0} s and was stopped",
+            timeout.as_secs_f64()
+        )),
         (Some(c), _) => Some(format!(
             "hilo run exited with code {c}: {}",
             last_line(&output)
@@ -164,19 +173,17 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
     }
 }
 
-/// iceoryx2 keeps one small management file per prefix even after a clean exit; a
-/// test session is used once, so remove it (and its Ψ = 0 comparison session's).
+/// A test session is used once: remove what a killed run may have left of it (and
+/// of its Ψ = 0 comparison session).
 fn remove_management_files(session: &str) {
-    let prefixes = [format!("hilo_{session}_"), format!("hilo_{session}-nosub_")];
-    if let Ok(rd) = std::fs::read_dir("/dev/shm") {
-        for e in rd.flatten() {
-            let n = e.file_name().to_string_lossy().into_owned();
-            if n.ends_with("global_mgmt") && prefixes.iter().any(|p| n.starts_with(p.as_str())) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
+    for s in [session.to_string(), format!("{session}-nosub")] {
+        shared::leftovers::remove_if_unused(&s);
     }
 }
+
+/// The code a case reports when its run was stopped at the timeout (not a code
+/// `hilo run` itself uses).
+const EXIT_TIMED_OUT: i32 = 124;
 
 fn last_line(s: &str) -> &str {
     s.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("")

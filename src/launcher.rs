@@ -3,15 +3,19 @@
 //! run summary from the roles' reports.
 
 use std::io::IsTerminal;
-use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus};
+use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
-use shared::args::{CommonArgs, WaitMode};
+use hilo_cli::supervise::{
+    describe, poll_all, read_json, stop_all, wait_all, Proc, Sink, Spec,
+};
+use hilo_cli::{CommonArgs, WaitMode};
 use shared::error::{HiloError, Result};
 use shared::histogram::fmt_ns;
 use shared::report::{write_json, ControllerReport, MonitorReport, PlantReport, RunSummary};
+use shared::scenario::Scenario;
 use shared::session::{cleanup_dead_nodes, session_config};
 use shared::signals;
 
@@ -86,128 +90,268 @@ impl RunArgs {
     }
 }
 
-struct Role {
-    name: &'static str,
-    child: Child,
-    report: PathBuf,
-    status: Option<ExitStatus>,
+/// The roles of one run, in the order the supervisor reads them: the plant first,
+/// then the controller, then the monitor if there is one.
+struct Roles {
+    procs: Vec<Proc>,
 }
 
-fn describe(status: &ExitStatus) -> String {
-    match (status.code(), status.signal()) {
-        (Some(c), _) => format!("exited with code {c}"),
-        (None, Some(s)) => format!("was killed by signal {s} ({})", signal_name(s)),
-        _ => "ended".into(),
+impl Roles {
+    fn plant(&self) -> &Proc {
+        &self.procs[0]
+    }
+    fn controller(&self) -> &Proc {
+        &self.procs[1]
+    }
+    fn monitor(&self) -> Option<&Proc> {
+        self.procs.get(2)
     }
 }
 
-fn signal_name(s: i32) -> &'static str {
-    match s {
-        libc::SIGKILL => "SIGKILL",
-        libc::SIGTERM => "SIGTERM",
-        libc::SIGINT => "SIGINT",
-        libc::SIGSEGV => "SIGSEGV",
-        libc::SIGABRT => "SIGABRT",
-        libc::SIGBUS => "SIGBUS",
-        _ => "signal",
+/// Where a run keeps its roles' reports and logs (removed at the end of the run).
+struct RunDir {
+    path: PathBuf,
+}
+
+impl RunDir {
+    fn create(session: &str) -> Result<RunDir> {
+        let path = std::env::temp_dir().join(format!("hilo-{session}-{}", std::process::id()));
+        std::fs::create_dir_all(&path)
+            .map_err(|e| HiloError::file(&path, "cannot create", e))?;
+        Ok(RunDir { path })
+    }
+    fn join(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+    fn log_of(&self, role: &str) -> PathBuf {
+        self.join(&format!("{role}.log"))
     }
 }
 
-fn spawn(
-    exe: &Path,
-    name: &'static str,
-    args: &[String],
-    report: PathBuf,
-    stderr_to: Option<&Path>,
-) -> Result<Role> {
-    let mut cmd = Command::new(exe);
-    cmd.arg(name)
-        .args(args)
-        .arg(format!("--report={}", report.display()));
-    if let Some(p) = stderr_to {
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+/// How one role is started: `hilo <role> <args> --report=<dir>/<role>.json`.
+/// The roles stay in the launcher's process group: the monitor's live view must own
+/// the terminal's foreground group, and a Ctrl-C (or a test killing the group of
+/// `hilo run`) reaches every role at once.
+fn role_spec(exe: &Path, role: &str, args: Vec<String>, dir: &RunDir, stderr: Option<PathBuf>) -> Spec {
+    let report = dir.join(&format!("{role}.json"));
+    let mut all = vec![role.to_string()];
+    all.extend(args);
+    all.push(format!("--report={}", report.display()));
+    let mut spec = Spec::new(role, exe, all);
+    spec.own_group = false;
+    spec.report = Some(report);
+    if let Some(p) = stderr {
         // The live terminal view owns the screen: the other roles' messages go to a
         // file that is printed after the run.
-        let f =
-            std::fs::File::create(p).map_err(|e| HiloError::Io(format!("{}: {e}", p.display())))?;
-        cmd.stderr(f);
+        spec.stderr = Sink::File(p);
     }
-    // SAFETY: prctl is async-signal-safe; it only asks the kernel to SIGTERM the child
-    // if the launcher dies, so no role outlives a killed launcher.
-    unsafe {
-        cmd.pre_exec(|| {
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
-            Ok(())
+    spec
+}
+
+/// Clean what dead processes of the session left, and refuse a session in use.
+fn claim_session(session: &str) -> Result<iceoryx2::config::Config> {
+    let cfg = session_config(session)?;
+    let cleaned = cleanup_dead_nodes(&cfg);
+    if cleaned.dead_removed > 0 {
+        eprintln!(
+            "hilo: session `{session}`: removed stale resources of {} dead node(s)",
+            cleaned.dead_removed
+        );
+    }
+    if cleaned.alive > 0 {
+        return Err(HiloError::Usage(format!(
+            "session `{session}` is in use by {} live hilo process(es); stop them or pick another --session",
+            cleaned.alive
+        )));
+    }
+    Ok(cfg)
+}
+
+/// The monitor's arguments beyond the common ones.
+fn monitor_args(args: &RunArgs, base: &[String], ready: &Path) -> Vec<String> {
+    let mut margs = base.to_vec();
+    margs.push(format!("--ready-file={}", ready.display()));
+    if args.headless {
+        margs.push("--headless".into());
+    } else {
+        margs.push("--stop-parent-on-quit".into());
+    }
+    if let Some(p) = &args.record {
+        margs.push(format!("--record={}", p.display()));
+    }
+    if let Some(p) = &args.hlog {
+        margs.push(format!("--hlog={}", p.display()));
+    }
+    margs
+}
+
+/// Start the monitor and wait until it has subscribed, so a recording holds every
+/// cycle from 0. A slow monitor only delays the loop by 15 s at most.
+fn start_monitor(args: &RunArgs, base: &[String], exe: &Path, dir: &RunDir) -> Result<Proc> {
+    let ready = dir.join("monitor.ready");
+    let spec = role_spec(exe, "monitor", monitor_args(args, base, &ready), dir, None);
+    let mut m = Proc::start(&spec)?;
+    let until = Instant::now() + Duration::from_secs(15);
+    while !ready.exists() {
+        if let Some(s) = m.poll() {
+            return Err(HiloError::peer_died(
+                "monitor",
+                format!("{} before it was ready", describe(&s)),
+            ));
+        }
+        if Instant::now() > until || signals::stop_requested() {
+            eprintln!("hilo: the monitor is slow to subscribe; starting the loop anyway");
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(m)
+}
+
+/// Start the monitor (first, see [`start_monitor`]), the plant and the controller.
+fn start_roles(args: &RunArgs, common: &CommonArgs, exe: &Path, dir: &RunDir, tui: bool) -> Result<Roles> {
+    let base = common.to_args();
+    let monitor = if args.no_monitor {
+        None
+    } else {
+        Some(start_monitor(args, &base, exe, dir)?)
+    };
+    let with = |extra: &[&str]| -> Vec<String> {
+        let mut v = base.clone();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let plant_args = with(if args.pin { &["--cpu=1"] } else { &[] });
+    let controller_args = with(match (args.pin, args.no_subtask) {
+        (false, false) => &[],
+        (true, false) => &["--cpu=0"],
+        (false, true) => &["--no-subtask"],
+        (true, true) => &["--cpu=0", "--no-subtask"],
+    });
+    let log = |role: &str| tui.then(|| dir.log_of(role));
+    let mut procs = vec![Proc::start(&role_spec(exe, "plant", plant_args, dir, log("plant")))?];
+    procs.push(Proc::start(&role_spec(
+        exe,
+        "controller",
+        controller_args,
+        dir,
+        log("controller"),
+    ))?);
+    procs.extend(monitor);
+    Ok(Roles { procs })
+}
+
+/// How supervision ended: a failure naming the role and why, or a stop request.
+struct Ending {
+    failure: Option<String>,
+    interrupted: bool,
+}
+
+/// Watch the roles until the plant finishes, one of them dies, or a signal asks us
+/// to stop; every role has ended when this returns.
+fn supervise_roles(roles: &mut Roles) -> Ending {
+    let mut clean_exit_since: Option<Instant> = None;
+    loop {
+        std::thread::sleep(Duration::from_millis(10));
+        poll_all(&mut roles.procs);
+        if signals::stop_requested() {
+            eprintln!("hilo: stopping (signal {})", signals::last_signal());
+            stop_all(&mut roles.procs, Duration::from_secs(5));
+            return Ending {
+                failure: None,
+                interrupted: true,
+            };
+        }
+        if let Some(s) = roles.plant().status {
+            return plant_finished(roles, s);
+        }
+        if let Some(failure) = early_exit(roles, &mut clean_exit_since) {
+            eprintln!("hilo: {failure}: stopping the others");
+            stop_all(&mut roles.procs, Duration::from_secs(3));
+            return Ending {
+                failure: Some(failure),
+                interrupted: false,
+            };
+        }
+    }
+}
+
+/// The plant ended. If it finished its run, the others see its final state and exit
+/// on their own; a role that then fails (other than by our SIGTERM) fails the run.
+fn plant_finished(roles: &mut Roles, status: ExitStatus) -> Ending {
+    let mut failure = None;
+    if !status.success() {
+        failure = Some(format!("plant {}", describe(&status)));
+        stop_all(&mut roles.procs, Duration::from_secs(3));
+    } else {
+        wait_all(&mut roles.procs, Instant::now() + Duration::from_secs(3));
+        stop_all(&mut roles.procs, Duration::from_secs(2));
+        failure = roles.procs[1..].iter().find_map(|r| {
+            let s = r.status?;
+            (!s.success() && s.signal() != Some(libc::SIGTERM))
+                .then(|| format!("{} {}", r.name, describe(&s)))
         });
     }
-    let child = cmd
-        .spawn()
-        .map_err(|e| HiloError::Io(format!("cannot start {name}: {e}")))?;
-    Ok(Role {
-        name,
-        child,
-        report,
-        status: None,
-    })
-}
-
-fn signal_child(r: &Role, sig: i32) {
-    if r.status.is_none() {
-        // SAFETY: kill on our own child's pid.
-        unsafe { libc::kill(r.child.id() as i32, sig) };
+    Ending {
+        failure,
+        interrupted: false,
     }
 }
 
-fn poll(roles: &mut [Role]) {
-    for r in roles.iter_mut() {
-        if r.status.is_none() {
-            if let Ok(Some(s)) = r.child.try_wait() {
-                r.status = Some(s);
-            }
-        }
+/// A role that exits cleanly has seen the plant's final state, and the plant is about
+/// to exit too; one that fails, or whose plant does not follow within 5 s, died.
+fn early_exit(roles: &Roles, clean_exit_since: &mut Option<Instant>) -> Option<String> {
+    let others = &roles.procs[1..];
+    if clean_exit_since.is_none() && others.iter().any(|r| !r.running()) {
+        *clean_exit_since = Some(Instant::now());
     }
-}
-
-/// SIGTERM the roles still running, wait up to `grace`, then SIGKILL.
-fn stop_all(roles: &mut [Role], grace: Duration) {
-    for r in roles.iter() {
-        signal_child(r, libc::SIGTERM);
-    }
-    let until = Instant::now() + grace;
-    while Instant::now() < until {
-        poll(roles);
-        if roles.iter().all(|r| r.status.is_some()) {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    for r in roles.iter_mut() {
-        if r.status.is_none() {
-            signal_child(r, libc::SIGKILL);
-            r.status = r.child.wait().ok();
-        }
-    }
-}
-
-fn read_report<T: serde::de::DeserializeOwned>(p: &Path) -> std::result::Result<T, String> {
-    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+    let waited_too_long = clean_exit_since.is_some_and(|t| t.elapsed() > Duration::from_secs(5));
+    let r = others.iter().find(|r| match r.status {
+        Some(s) => !s.success() || waited_too_long,
+        None => false,
+    })?;
+    let s = r.status.expect("checked");
+    Some(format!("{} {} before the plant finished", r.name, describe(&s)))
 }
 
 /// A role's report the summary cannot do without; if it is missing or unreadable the
 /// run fails (unless it was interrupted, or failed already) and its figures stay zero.
-fn required_report<T: serde::de::DeserializeOwned + Default>(
-    role: &Role,
-    failure: &mut Option<String>,
-    interrupted: bool,
-) -> T {
-    match read_report(&role.report) {
+fn required_report<T: serde::de::DeserializeOwned + Default>(role: &Proc, ending: &mut Ending) -> T {
+    match role.read_report() {
         Ok(r) => r,
         Err(e) => {
-            if failure.is_none() && !interrupted {
-                *failure = Some(format!("no usable {} report ({e})", role.name));
+            if ending.failure.is_none() && !ending.interrupted {
+                ending.failure = Some(format!("no usable {} report ({e})", role.name));
             }
             T::default()
         }
+    }
+}
+
+/// What the roles wrote at exit.
+struct Reports {
+    plant: PlantReport,
+    ctrl: ControllerReport,
+    mon: MonitorReport,
+}
+
+/// The figures come from the roles' reports: a run whose plant or controller report
+/// cannot be read has no figures, and must not pass its [expect] table on zeros.
+fn read_reports(roles: &Roles, ending: &mut Ending) -> Reports {
+    Reports {
+        plant: required_report(roles.plant(), ending),
+        ctrl: required_report(roles.controller(), ending),
+        // A monitor that was quit or killed leaves no report: its counts are only missing.
+        mon: roles
+            .monitor()
+            .and_then(|r| r.read_report().ok())
+            .unwrap_or_default(),
     }
 }
 
@@ -225,231 +369,53 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     let common = args.common();
     // Validate everything before any process starts.
     let sc = common.load_scenario()?;
-    let cfg = session_config(&common.session)?;
-    let cleaned = cleanup_dead_nodes(&cfg);
-    if cleaned.dead_removed > 0 {
-        eprintln!(
-            "hilo: session `{}`: removed stale resources of {} dead node(s)",
-            common.session, cleaned.dead_removed
-        );
-    }
-    if cleaned.alive > 0 {
-        return Err(HiloError::Usage(format!(
-            "session `{}` is in use by {} live hilo process(es); stop them or pick another --session",
-            common.session, cleaned.alive
-        )));
-    }
-    signals::install();
-
-    let exe = std::env::current_exe()
-        .map_err(|e| HiloError::Io(format!("cannot find own executable: {e}")))?;
-    let dir = std::env::temp_dir().join(format!("hilo-{}-{}", common.session, std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| HiloError::Io(format!("{}: {e}", dir.display())))?;
-    let base = common.to_args();
-    let with = |extra: &[&str]| -> Vec<String> {
-        let mut v = base.clone();
-        v.extend(extra.iter().map(|s| s.to_string()));
-        v
-    };
     if args.no_monitor && (args.record.is_some() || args.hlog.is_some()) {
         return Err(HiloError::Usage(
             "--record and --hlog need the monitor (drop --no-monitor)".into(),
         ));
     }
+    let cfg = claim_session(&common.session)?;
+    signals::install();
+    let exe = std::env::current_exe().map_err(|e| HiloError::file("/proc/self/exe", "cannot find own executable", e))?;
+    let dir = RunDir::create(&common.session)?;
     // Without --headless the monitor shows the live view on this terminal (it falls
     // back to status lines itself when there is no TTY).
     let tui = !args.headless && !args.no_monitor && std::io::stdout().is_terminal();
-    let log_of = |name: &str| dir.join(format!("{name}.log"));
-    // The monitor starts first and subscribes before the plant publishes anything, so
-    // a recording holds every cycle from 0.
-    let monitor = if args.no_monitor {
-        None
-    } else {
-        let ready = dir.join("monitor.ready");
-        let mut margs = base.clone();
-        margs.push(format!("--ready-file={}", ready.display()));
-        if args.headless {
-            margs.push("--headless".into());
-        } else {
-            margs.push("--stop-parent-on-quit".into());
-        }
-        if let Some(p) = &args.record {
-            margs.push(format!("--record={}", p.display()));
-        }
-        if let Some(p) = &args.hlog {
-            margs.push(format!("--hlog={}", p.display()));
-        }
-        let mut m = spawn(&exe, "monitor", &margs, dir.join("monitor.json"), None)?;
-        let until = Instant::now() + Duration::from_secs(15);
-        while !ready.exists() {
-            if let Ok(Some(s)) = m.child.try_wait() {
-                let _ = std::fs::remove_dir_all(&dir);
-                return Err(HiloError::Io(format!(
-                    "monitor {} before it was ready",
-                    describe(&s)
-                )));
-            }
-            if Instant::now() > until || signals::stop_requested() {
-                eprintln!("hilo: the monitor is slow to subscribe; starting the loop anyway");
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        Some(m)
-    };
-    let mut roles = Vec::new();
-    roles.push(spawn(
-        &exe,
-        "plant",
-        &with(if args.pin { &["--cpu=1"] } else { &[] }),
-        dir.join("plant.json"),
-        tui.then(|| log_of("plant")).as_deref(),
-    )?);
-    roles.push(spawn(
-        &exe,
-        "controller",
-        &with(match (args.pin, args.no_subtask) {
-            (false, false) => &[],
-            (true, false) => &["--cpu=0"],
-            (false, true) => &["--no-subtask"],
-            (true, true) => &["--cpu=0", "--no-subtask"],
-        }),
-        dir.join("controller.json"),
-        tui.then(|| log_of("controller")).as_deref(),
-    )?);
-    roles.extend(monitor);
+    let mut roles = start_roles(args, &common, &exe, &dir, tui)?;
     let t_start = Instant::now();
-
-    // Supervise.
-    let mut failure: Option<String> = None;
-    let mut interrupted = false;
-    let mut clean_exit_since: Option<Instant> = None;
-    loop {
-        std::thread::sleep(Duration::from_millis(10));
-        poll(&mut roles);
-        if signals::stop_requested() {
-            interrupted = true;
-            eprintln!("hilo: stopping (signal {})", signals::last_signal());
-            stop_all(&mut roles, Duration::from_secs(5));
-            break;
-        }
-        let plant_done = roles[0].status;
-        if let Some(s) = plant_done {
-            if !s.success() {
-                failure = Some(format!("plant {}", describe(&s)));
-                stop_all(&mut roles, Duration::from_secs(3));
-                break;
-            }
-            // The plant finished its run: the others see its final state and exit.
-            let until = Instant::now() + Duration::from_secs(3);
-            while Instant::now() < until && roles.iter().any(|r| r.status.is_none()) {
-                std::thread::sleep(Duration::from_millis(10));
-                poll(&mut roles);
-            }
-            stop_all(&mut roles, Duration::from_secs(2));
-            for r in &roles[1..] {
-                if let Some(s) = r.status {
-                    if !s.success() && failure.is_none() && s.signal() != Some(libc::SIGTERM) {
-                        failure = Some(format!("{} {}", r.name, describe(&s)));
-                    }
-                }
-            }
-            break;
-        }
-        // A role that exits cleanly has seen the plant's final state; the plant is
-        // about to exit too. Any other early exit is a death.
-        if clean_exit_since.is_none() && roles[1..].iter().any(|r| r.status.is_some()) {
-            clean_exit_since = Some(Instant::now());
-        }
-        let waited_too_long =
-            clean_exit_since.is_some_and(|t| t.elapsed() > Duration::from_secs(5));
-        let early = roles[1..].iter().find(|r| match r.status {
-            Some(s) => !s.success() || waited_too_long,
-            None => false,
-        });
-        if let Some(r) = early {
-            let s = r.status.expect("checked");
-            failure = Some(format!(
-                "{} {} before the plant finished",
-                r.name,
-                describe(&s)
-            ));
-            eprintln!(
-                "hilo: {}: stopping the others",
-                failure.as_deref().unwrap_or("")
-            );
-            stop_all(&mut roles, Duration::from_secs(3));
-            break;
-        }
-    }
+    let mut ending = supervise_roles(&mut roles);
     // Whatever happened, leave the session clean for the next run.
     let _ = cleanup_dead_nodes(&cfg);
-
-    // The figures come from the roles' reports: a run whose plant or controller report
-    // cannot be read has no figures, and must not pass its [expect] table on zeros.
-    let plant: PlantReport = required_report(&roles[0], &mut failure, interrupted);
-    let ctrl: ControllerReport = required_report(&roles[1], &mut failure, interrupted);
-    // A monitor that was quit or killed leaves no report: its counts are only missing.
-    let mon: MonitorReport = roles
-        .get(2)
-        .and_then(|r| read_report(&r.report).ok())
-        .unwrap_or_default();
+    let reports = read_reports(&roles, &mut ending);
     if tui {
         for name in ["plant", "controller"] {
-            if let Ok(text) = std::fs::read_to_string(log_of(name)) {
+            if let Ok(text) = std::fs::read_to_string(dir.log_of(name)) {
                 eprint!("{text}");
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    drop(dir);
+    let wall_s = t_start.elapsed().as_secs_f64();
+    let code = finish_run(args, &sc, &common, reports, wall_s, ending);
+    // Nothing of a finished session stays behind, not even iceoryx2's management file.
+    shared::leftovers::remove_if_unused(&common.session);
+    code
+}
 
-    let mut summary = RunSummary {
-        scenario: sc.name.clone(),
-        robot: sc.robot.kind().as_str().to_string(),
-        controller: sc.controller.kind.as_str().to_string(),
-        mode: if sc.run.lockstep {
-            "lockstep".into()
-        } else {
-            "paced".into()
-        },
-        wait: args.wait.as_str().into(),
-        session: common.session.clone(),
-        rate_hz: sc.run.rate_hz,
-        duration_s: sc.run.duration_s,
-        cycles: plant.cycles,
-        answered_cycles: plant.answered_cycles,
-        deadline_misses: plant.deadline_misses,
-        fallback_cycles: plant.fallback_cycles,
-        rejected_torques: plant.rejected_torques,
-        stale_torques: plant.stale_torques,
-        duplicate_torques: plant.duplicate_torques,
-        repeated_torques: plant.repeated_torques,
-        lost_samples: mon.lost_samples,
-        stalls: plant.stalls,
-        steal_ns: plant.steal_ns,
-        wall_s: t_start.elapsed().as_secs_f64(),
-        round_trip_ns: plant.round_trip_ns,
-        transport_out_ns: plant.transport_out_ns,
-        compute_ns: if ctrl.compute_ns.count > 0 {
-            ctrl.compute_ns
-        } else {
-            plant.compute_ns
-        },
-        transport_back_ns: plant.transport_back_ns,
-        wake_latency_ns: plant.wake_latency_ns,
-        period_jitter_ns: plant.period_jitter_ns,
-        tracking: ctrl.tracking,
-        estimates: ctrl.estimates,
-        final_q: plant.final_q,
+/// From the reports to the exit code: summary, comparison run, expectations, output.
+fn finish_run(
+    args: &RunArgs,
+    sc: &Scenario,
+    common: &CommonArgs,
+    reports: Reports,
+    wall_s: f64,
+    ending: Ending,
+) -> Result<i32> {
+    let Ending {
+        mut failure,
         interrupted,
-        failure: failure.clone(),
-        manipulability: shared::report::Manipulability {
-            mean: ctrl.manipulability_mean,
-            ..Default::default()
-        },
-        update_errors: ctrl.update_errors,
-        expectations: Vec::new(),
-    };
+    } = ending;
+    let mut summary = build_summary(args, sc, common, reports, wall_s, interrupted, &failure);
     if sc.controller.compare_without_subtask && !args.no_subtask && failure.is_none() {
         match compare_without_subtask(args, &common.session) {
             Ok(mean) => {
@@ -475,11 +441,10 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         }
         0
     } else {
-        check_expectations(&sc, &mut summary)
+        check_expectations(sc, &mut summary)
     };
     if let Some(p) = &args.summary {
-        write_json(p, &summary)
-            .map_err(|e| HiloError::Io(format!("{}: cannot write summary: {e}", p.display())))?;
+        write_json(p, &summary).map_err(|e| HiloError::file(p, "cannot write summary", e))?;
     }
     if let Some(f) = failure {
         eprintln!("hilo: run failed: {f}");
@@ -492,11 +457,71 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     Ok(0)
 }
 
+/// The run summary from the roles' reports.
+fn build_summary(
+    args: &RunArgs,
+    sc: &Scenario,
+    common: &CommonArgs,
+    reports: Reports,
+    wall_s: f64,
+    interrupted: bool,
+    failure: &Option<String>,
+) -> RunSummary {
+    let Reports { plant, ctrl, mon } = reports;
+    RunSummary {
+        scenario: sc.name.clone(),
+        robot: sc.robot.kind().as_str().to_string(),
+        controller: sc.controller.kind.as_str().to_string(),
+        mode: if sc.run.lockstep {
+            "lockstep".into()
+        } else {
+            "paced".into()
+        },
+        wait: args.wait.as_str().into(),
+        session: common.session.clone(),
+        rate_hz: sc.run.rate_hz,
+        duration_s: sc.run.duration_s,
+        cycles: plant.cycles,
+        answered_cycles: plant.answered_cycles,
+        deadline_misses: plant.deadline_misses,
+        fallback_cycles: plant.fallback_cycles,
+        rejected_torques: plant.rejected_torques,
+        stale_torques: plant.stale_torques,
+        duplicate_torques: plant.duplicate_torques,
+        repeated_torques: plant.repeated_torques,
+        lost_samples: mon.lost_samples,
+        stalls: plant.stalls,
+        steal_ns: plant.steal_ns,
+        wall_s,
+        round_trip_ns: plant.round_trip_ns,
+        transport_out_ns: plant.transport_out_ns,
+        compute_ns: if ctrl.compute_ns.count > 0 {
+            ctrl.compute_ns
+        } else {
+            plant.compute_ns
+        },
+        transport_back_ns: plant.transport_back_ns,
+        wake_latency_ns: plant.wake_latency_ns,
+        period_jitter_ns: plant.period_jitter_ns,
+        tracking: ctrl.tracking,
+        estimates: ctrl.estimates,
+        final_q: plant.final_q,
+        interrupted,
+        failure: failure.clone(),
+        manipulability: shared::report::Manipulability {
+            mean: ctrl.manipulability_mean,
+            ..Default::default()
+        },
+        update_errors: ctrl.update_errors,
+        expectations: Vec::new(),
+    }
+}
+
 /// Exit code of a run that completed but missed one of its `[expect]` bounds.
 pub const EXIT_EXPECTATION_FAILED: i32 = 3;
 
 /// Evaluate the scenario's expectations against the summary; returns how many failed.
-fn check_expectations(sc: &shared::scenario::Scenario, summary: &mut RunSummary) -> usize {
+fn check_expectations(sc: &Scenario, summary: &mut RunSummary) -> usize {
     if sc.expect.is_empty() {
         return 0;
     }
@@ -535,7 +560,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
     // Not the run's own folder name pattern (hilo-<session>-<pid>): that one is removed
     // by the run itself.
     let dir = std::env::temp_dir().join(format!("hilo-compare-{session}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| HiloError::Io(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir).map_err(|e| HiloError::file(&dir, "cannot create", e))?;
     let path = dir.join("summary.json");
     let second = RunArgs {
         // Session names have at most 32 characters.
@@ -551,7 +576,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
         second.session
     );
     let code = run_inner(&second)?;
-    let s: Option<RunSummary> = read_report(&path).ok();
+    let s: Option<RunSummary> = read_json(&path).ok();
     let _ = std::fs::remove_dir_all(&dir);
     match s {
         Some(s) if code == 0 => Ok(s.manipulability.mean),

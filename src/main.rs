@@ -2,13 +2,13 @@
 //! as three OS processes (re-executing this binary as `hilo plant|controller|monitor`),
 //! supervises them, and writes the run summary. `cargo run --release` = `hilo run`.
 
-mod bench;
 mod clean;
 mod hil_test;
 mod launcher;
 mod soak;
 
 use clap::{Parser, Subcommand};
+use hilo_bench as bench;
 use std::ffi::OsString;
 
 #[derive(Parser, Debug)]

@@ -3,11 +3,11 @@
 //! the default test run; the figures go to docs/reliability.md.
 
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use hilo_cli::supervise::{describe, stop_all, wait_all, Proc, Sink, Spec};
 use serde::Serialize;
-use shared::args::WaitMode;
+use hilo_cli::WaitMode;
 use shared::report::{write_json, RunSummary};
 
 #[derive(clap::Args, Debug, Clone)]
@@ -114,23 +114,26 @@ pub fn run(args: &SoakArgs) -> i32 {
     };
     let session = format!("soak-{}", std::process::id());
     let summary_path = std::env::temp_dir().join(format!("hilo-soak-{}.json", std::process::id()));
-    let mut cmd = Command::new(&exe);
-    cmd.arg("run");
-    if let Some(s) = &args.scenario {
-        cmd.arg(s);
-    }
     // Lockstep runs far faster than real time: give it more simulated time than it can
     // use, and stop it by signal when the wall-clock duration is over.
-    cmd.args(["--lockstep", "--headless", "--duration=1e7"])
-        .arg(format!("--wait={}", args.wait.as_str()))
-        .arg(format!("--session={session}"))
-        .arg(format!("--summary={}", summary_path.display()))
-        .stdin(Stdio::null())
-        .stdout(Stdio::null());
-    let mut child = match cmd.spawn() {
+    let mut run = vec!["run".to_string()];
+    if let Some(s) = &args.scenario {
+        run.push(s.display().to_string());
+    }
+    run.extend([
+        "--lockstep".to_string(),
+        "--headless".into(),
+        "--duration=1e7".into(),
+        format!("--wait={}", args.wait.as_str()),
+        format!("--session={session}"),
+        format!("--summary={}", summary_path.display()),
+    ]);
+    let mut spec = Spec::new("hilo run", &exe, run);
+    spec.stdout = Sink::Null;
+    let mut child = match Proc::start(&spec) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("hilo soak: error: cannot start hilo run: {e}");
+            eprintln!("hilo soak: error: {e}");
             return 1;
         }
     };
@@ -145,12 +148,12 @@ pub fn run(args: &SoakArgs) -> i32 {
     );
     while t0.elapsed().as_secs_f64() < args.duration {
         std::thread::sleep(Duration::from_millis(200));
-        if let Ok(Some(s)) = child.try_wait() {
-            eprintln!("hilo soak: error: the run ended early ({s})");
+        if let Some(s) = child.poll() {
+            eprintln!("hilo soak: error: the run ended early: it {}", describe(&s));
             return 1;
         }
         if rss.is_empty() && t0.elapsed() >= warmup {
-            rss = roles_of(child.id())
+            rss = roles_of(child.child.id())
                 .into_iter()
                 .map(|(pid, role)| {
                     let k = rss_kib(pid).unwrap_or(0);
@@ -183,14 +186,15 @@ pub fn run(args: &SoakArgs) -> i32 {
             );
         }
     }
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
-    let _ = child.wait();
+    // Stop it as Ctrl-C would (the whole group at once), and give it time to write
+    // its summary.
+    child.signal(libc::SIGINT);
+    let runs = std::slice::from_mut(&mut child);
+    if !wait_all(runs, Instant::now() + Duration::from_secs(30)) {
+        stop_all(runs, Duration::from_secs(5));
+    }
     let wall_s = t0.elapsed().as_secs_f64();
-    let summary: RunSummary = match std::fs::read_to_string(&summary_path)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-    {
+    let summary: RunSummary = match hilo_cli::supervise::read_json(&summary_path).ok() {
         Some(s) => s,
         None => {
             eprintln!("hilo soak: error: the run wrote no summary");

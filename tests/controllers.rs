@@ -1,5 +1,5 @@
 //! The seed's experiments, three processes, lockstep, headless: every controller
-//! meets the issue's thresholds over the loop (DESIGN.md §6, issue 4 "Must show").
+//! meets the issue's thresholds over the loop (docs/design.md §7; thresholds in docs/control.md).
 
 mod common;
 use common::*;

@@ -1,5 +1,5 @@
 //! Adaptive joint-space tracking, Slotine–Li (seed 001 ch. 2, eqs. 8–9, in the form of
-//! DESIGN.md §6):
+//! docs/design.md §7):
 //!
 //! `e = q_d − q`, `q̇_r = q̇_d + Λe`, `q̈_r = q̈_d + Λė`, `s = q̇_r − q̇ = ė + Λe`,
 //! `τ = Y(q, q̇, q̇_r, q̈_r) Θ̂ + K_D s`, `Θ̂̇ = Γ Yᵀ s`, with `Λ = K_D⁻¹ K_P` as in the

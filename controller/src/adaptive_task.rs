@@ -1,5 +1,5 @@
 //! Adaptive task-space tracking with redundancy resolution (seed 001 ch. 2,
-//! eqs. 2–6, in the standard form of DESIGN.md §6; the printed eq. 2 drops ẋ_d and
+//! eqs. 2–6, in the standard form of docs/design.md §7; the printed eq. 2 drops ẋ_d and
 //! writes J for J⁺, see docs/control.md):
 //!
 //! `e = x_d − x`, `u = ẋ_d + λe`, `q̇_r = J⁺u + NΨ`, `q̈_r = d/dt q̇_r` (analytic),

@@ -21,7 +21,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    shared::cli_main::run_cli("controller", args, |cli: ControllerCli| {
+    hilo_cli::run_cli("controller", args, |cli: ControllerCli| {
         crate::live::run(&cli.live)
     })
 }

@@ -1,5 +1,5 @@
 //! Impedance control, task-space regulation (seed 001 ch. 2, eqs. 10–11, in the form
-//! of DESIGN.md §6; the printed eq. 11 inverts the 2×4 Jacobian, see docs/control.md).
+//! of docs/design.md §7; the printed eq. 11 inverts the 2×4 Jacobian, see docs/control.md).
 //!
 //! The controller integrates the reference model
 //! `m Ẍ_m + c Ẋ_m + k (X_m − X_eq) = f_ext` (eq. 10, f_ext measured), starting at rest

@@ -13,7 +13,7 @@ pub struct LawInput {
 }
 
 /// Why a law produced no torque this cycle. The live loop then publishes nothing, so
-/// the plant's fallback policy (DESIGN.md §7) takes over for that cycle.
+/// the plant's fallback policy (docs/design.md §6) takes over for that cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControlError {
     /// t, q, q̇ or f_ext contained NaN or ±∞.

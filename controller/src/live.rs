@@ -1,10 +1,10 @@
 //! The live controller: wait for a state, compute τ, publish it with the timestamps
-//! of DESIGN.md §5, publish telemetry, and keep the figures of the run.
+//! of docs/design.md §5, publish telemetry, and keep the figures of the run.
 
 use std::time::Duration;
 
 use nalgebra::SVector;
-use shared::args::{CommonArgs, WaitMode};
+use hilo_cli::args::{CommonArgs, WaitMode};
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;

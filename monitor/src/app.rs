@@ -5,7 +5,7 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use shared::args::CommonArgs;
+use hilo_cli::args::CommonArgs;
 use shared::error::{HiloError, Result};
 use shared::report::write_json;
 use shared::signals;

@@ -62,7 +62,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    shared::cli_main::run_cli("monitor", args, |cli: MonitorCli| match &cli.command {
+    hilo_cli::run_cli("monitor", args, |cli: MonitorCli| match &cli.command {
         None => crate::app::run(&cli.args),
         Some(Cmd::Export { file, csv }) => crate::export::export_csv(file, csv).map(|files| {
             for f in files {

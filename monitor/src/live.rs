@@ -101,9 +101,9 @@ fn next_period(period: Duration, drained: usize, capacity: usize, max: Duration)
 const INTERVAL_NS: u64 = 1_000_000_000;
 /// Bounds of the poll period: 10 ms keeps a live view fluid; while recording, 5 ms
 /// (the queue then lasts 5× longer than the wait even in a spinning lockstep loop).
-const POLL_MIN: Duration = Duration::from_micros(250);
-const POLL_MAX: Duration = Duration::from_millis(10);
-const POLL_MAX_RECORDING: Duration = Duration::from_millis(5);
+pub const POLL_MIN: Duration = Duration::from_micros(250);
+pub const POLL_MAX: Duration = Duration::from_millis(10);
+pub const POLL_MAX_RECORDING: Duration = Duration::from_millis(5);
 
 impl Live {
     pub fn open(session_name: &str, out: &Outputs, comment: &str) -> Result<Live> {

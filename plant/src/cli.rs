@@ -36,7 +36,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    shared::cli_main::run_cli("plant", args, |cli: PlantCli| match &cli.command {
+    hilo_cli::run_cli("plant", args, |cli: PlantCli| match &cli.command {
         Some(PlantCommand::Dynamics(a)) => dynamics::run(a),
         Some(PlantCommand::Simulate(a)) => simulate::run(a),
         None => crate::live::run(&cli.live),

@@ -1,4 +1,4 @@
-//! The plant as safety authority (DESIGN.md §7): a torque that is late, missing,
+//! The plant as safety authority (docs/design.md §6): a torque that is late, missing,
 //! NaN/Inf or beyond the limit never reaches the integrator. Instead the plant holds
 //! the last good torque for a bounded number of cycles, then applies the safe torque.
 //!

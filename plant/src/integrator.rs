@@ -1,4 +1,4 @@
-//! Fixed-step classical RK4 for `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ` (DESIGN.md §5: the
+//! Fixed-step classical RK4 for `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ` (docs/design.md §5: the
 //! plant holds τ_k constant over `[t_k, t_{k+1})` and integrates, sub-steps allowed).
 //!
 //! Allocation-free: four forward-dynamics evaluations on the stack per step.

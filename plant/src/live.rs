@@ -1,9 +1,9 @@
 //! The live plant: publishes the state at each tick, waits for the torque that
-//! answers it, validates it, integrates, and measures every stage (DESIGN.md §5).
+//! answers it, validates it, integrates, and measures every stage (docs/design.md §5).
 
 use std::time::Duration;
 
-use shared::args::{CommonArgs, WaitMode};
+use hilo_cli::args::{CommonArgs, WaitMode};
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;

@@ -34,10 +34,10 @@ use shared::session::{self, Pub, Session, Sub, MONITOR_BUFFER};
 
 /// Ring slots: 32 Ki messages ≈ 55 ms of a spinning lockstep loop (300 k cycles/s, two
 /// messages a cycle), 16 s at 1 kHz; longer than the VM's ~100 ms stalls only at low rates.
-const RING_CAPACITY: usize = 1 << 15;
+pub const RING_CAPACITY: usize = 1 << 15;
 /// How often the tap thread drains the ring: bounds what a live view lags behind, and
 /// is how often it takes a CPU from the loop on a 2-core machine.
-const DRAIN_PERIOD: Duration = Duration::from_millis(2);
+pub const DRAIN_PERIOD: Duration = Duration::from_millis(2);
 /// How often late joiners' latched samples are refreshed (connections updated).
 const LATCH_PERIOD_NS: u64 = 10_000_000;
 /// Niceness of the tap thread: it serves the monitors, so it waits when the CPU is

@@ -1,5 +1,5 @@
 //! `CLOCK_MONOTONIC` time in nanoseconds, shared by all processes on one host
-//! (DESIGN.md §3: never the wall clock on the wire), and absolute-deadline sleeping.
+//! (docs/design.md §3: never the wall clock on the wire), and absolute-deadline sleeping.
 
 /// Nanoseconds since an arbitrary boot-time origin, identical across processes.
 #[inline]

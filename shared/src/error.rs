@@ -1,27 +1,67 @@
 //! One error type for everything a user can get wrong or the system can refuse.
 //!
 //! Every variant renders as a single line that names where the problem is
-//! (file, field, line, service) and why, because that line is all a user sees.
+//! (file, field, line, service, role) and why, because that line is all a user sees.
+//! Variants that wrap a lower-level error keep it as `#[source]`, so a caller can walk
+//! the chain instead of parsing text.
 
-use std::fmt;
+use std::path::PathBuf;
 
-#[derive(Debug, Clone, PartialEq)]
+use thiserror::Error;
+
+/// Flatten a message onto one line (toml and serde errors embed newlines).
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[derive(Debug, Error)]
 pub enum HiloError {
     /// Bad configuration input: a parameter or scenario file, or a preset name.
     /// `file` is the path (or `preset`/`<cli>`), `field` the dotted key.
+    #[error("{file}: field `{field}`: {}", one_line(.reason))]
     Config {
         file: String,
         field: String,
         reason: String,
     },
     /// Bad command-line value or usage.
+    #[error("{}", one_line(.0))]
     Usage(String),
     /// Bad line of line-oriented input (e.g. JSON lines on stdin).
+    #[error("input line {line}: {}", one_line(.reason))]
     Input { line: usize, reason: String },
     /// An iceoryx2 operation failed (service name and what happened).
+    #[error("service `{service}`: {}", one_line(.reason))]
     Ipc { service: String, reason: String },
-    /// Anything else from the operating system.
+    /// A peer process this one depends on went away: `role` is who (`plant`,
+    /// `controller`, `monitor`), `status` how (`exited with code 1`, `went silent`, …).
+    #[error("the {role} died ({status})")]
+    PeerDied { role: String, status: String },
+    /// A process could not be started.
+    #[error("cannot start {role}: {source}")]
+    Spawn {
+        role: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file or folder could not be read, written or created.
+    #[error("{}: {action}: {source}", .path.display())]
+    File {
+        path: PathBuf,
+        /// What was being done, e.g. `cannot write summary`.
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    /// An operating-system error with no better place to name.
+    #[error("{0}")]
+    System(#[from] std::io::Error),
+    /// Any other runtime failure, already phrased for the user.
+    #[error("{}", one_line(.0))]
     Io(String),
+    // Other crates' error types join here as `#[from]` variants (one line each, e.g.
+    // the contract crate's wire errors and the model crate's parameter errors); give
+    // each an arm in `exit_code` below.
 }
 
 impl HiloError {
@@ -36,51 +76,76 @@ impl HiloError {
             reason: reason.into(),
         }
     }
-    pub fn ipc(service: impl Into<String>, reason: impl fmt::Display) -> Self {
+    pub fn ipc(service: impl Into<String>, reason: impl std::fmt::Display) -> Self {
         HiloError::Ipc {
             service: service.into(),
             reason: reason.to_string(),
+        }
+    }
+    /// A peer that went away: `HiloError::peer_died("plant", "went silent")`.
+    pub fn peer_died(role: impl Into<String>, status: impl Into<String>) -> Self {
+        HiloError::PeerDied {
+            role: role.into(),
+            status: status.into(),
+        }
+    }
+    /// A file operation that failed on `path`.
+    pub fn file(
+        path: impl Into<PathBuf>,
+        action: &'static str,
+        source: std::io::Error,
+    ) -> Self {
+        HiloError::File {
+            path: path.into(),
+            action,
+            source,
         }
     }
     /// Process exit code: 2 for bad input of any kind, 1 for runtime failures.
     pub fn exit_code(&self) -> i32 {
         match self {
             HiloError::Config { .. } | HiloError::Usage(_) | HiloError::Input { .. } => 2,
-            HiloError::Ipc { .. } | HiloError::Io(_) => 1,
+            HiloError::Ipc { .. }
+            | HiloError::PeerDied { .. }
+            | HiloError::Spawn { .. }
+            | HiloError::File { .. }
+            | HiloError::System(_)
+            | HiloError::Io(_) => 1,
         }
-    }
-}
-
-impl fmt::Display for HiloError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // Keep every message on one line: embedded newlines (e.g. from toml) are flattened.
-        let one_line = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
-        match self {
-            HiloError::Config {
-                file,
-                field,
-                reason,
-            } => {
-                write!(f, "{file}: field `{field}`: {}", one_line(reason))
-            }
-            HiloError::Usage(m) => write!(f, "{}", one_line(m)),
-            HiloError::Input { line, reason } => {
-                write!(f, "input line {line}: {}", one_line(reason))
-            }
-            HiloError::Ipc { service, reason } => {
-                write!(f, "service `{service}`: {}", one_line(reason))
-            }
-            HiloError::Io(m) => write!(f, "{}", one_line(m)),
-        }
-    }
-}
-
-impl std::error::Error for HiloError {}
-
-impl From<std::io::Error> for HiloError {
-    fn from(e: std::io::Error) -> Self {
-        HiloError::Io(e.to_string())
     }
 }
 
 pub type Result<T> = std::result::Result<T, HiloError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[test]
+    fn messages_stay_on_one_line() {
+        let e = HiloError::config("a.toml", "run.rate_hz", "expected\n  a number");
+        assert_eq!(e.to_string(), "a.toml: field `run.rate_hz`: expected a number");
+        assert_eq!(e.exit_code(), 2);
+        assert_eq!(HiloError::Usage("x\ny".into()).to_string(), "x y");
+    }
+
+    #[test]
+    fn a_dead_peer_is_its_own_variant_and_a_runtime_failure() {
+        let e = HiloError::peer_died("plant", "went silent");
+        assert!(matches!(e, HiloError::PeerDied { ref role, .. } if role == "plant"));
+        assert_eq!(e.to_string(), "the plant died (went silent)");
+        assert_eq!(e.exit_code(), 1);
+    }
+
+    #[test]
+    fn file_errors_name_the_path_and_keep_the_cause() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "gone");
+        let e = HiloError::file("/x/summary.json", "cannot write summary", io);
+        assert_eq!(e.to_string(), "/x/summary.json: cannot write summary: gone");
+        assert_eq!(e.source().map(|s| s.to_string()).as_deref(), Some("gone"));
+        let from: HiloError = std::io::Error::other("boom").into();
+        assert!(matches!(from, HiloError::System(_)));
+        assert_eq!(from.exit_code(), 1);
+    }
+}

@@ -1,4 +1,4 @@
-//! HDR histograms of durations (ns, 3 significant digits, DESIGN.md §5) and the
+//! HDR histograms of durations (ns, 3 significant digits, docs/design.md §5) and the
 //! serde summary every process reports: p50, p90, p99, p99.9, p99.99, max, count.
 
 use hdrhistogram::Histogram;

@@ -1,4 +1,4 @@
-//! The payloads that cross process boundaries (DESIGN.md §4).
+//! The payloads that cross process boundaries (docs/design.md §4).
 //!
 //! All are `#[repr(C)]`, fixed size, `ZeroCopySend`, with a pinned, versioned type
 //! name. iceoryx2 compares only type name, size and alignment, so **bump the `/vN`

@@ -71,7 +71,7 @@ pub struct Planar4Params {
 }
 
 /// Quanser 4-DOF arm (seed 000), symbols as in the seed and the physical chain of
-/// notes/seed-errata.md: `λ1` base height, `λ2` upper arm, `λ3` forearm; `λc1` from the
+/// docs/models.md "Errata": `λ1` base height, `λ2` upper arm, `λ3` forearm; `λc1` from the
 /// top of link 1, `λc2` from the elbow end of link 2, `λc3` from the elbow, `λc4` from the
 /// tip; `*A` axial and `*L` lateral moments of inertia about the CoM; `m_L` payload.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

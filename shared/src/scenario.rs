@@ -449,7 +449,7 @@ impl Scenario {
         }
         tr_f.finish()?;
         if controller.kind.is_task_space() && robot.kind() != RobotKind::Planar4 {
-            // The Quanser arm is not redundant for a position task (seed-errata.md).
+            // The Quanser arm is not redundant for a position task (docs/models.md, "Errata").
             return Err(HiloError::config(
                 file,
                 "controller.kind",

@@ -27,16 +27,16 @@ pub type Listen = Listener<Svc>;
 /// for it: queues overflow safely (oldest sample dropped), gaps show in the seq.
 pub const MONITOR_BUFFER: usize = 1024;
 /// Enough subscribers for the controller plus 16 monitors plus a spare.
-const MAX_SUBSCRIBERS: usize = 24;
+pub const MAX_SUBSCRIBERS: usize = 24;
 /// Batches a monitor may queue on `hilo/<session>/monitor`: 128 × 64 = 8192 cycles,
 /// 27 ms of a spinning lockstep loop, 8 s at 1 kHz — deep enough that a monitor need
 /// wake only every few ms (each wake-up of a monitor on a 2-core machine preempts a
 /// loop process). Shared memory: 37 KB × 130 × subscribers ≈ 80 MB, touched as used.
 pub const MONITOR_FEED_BUFFER: usize = 128;
 /// 16 monitors and a spare.
-const MONITOR_FEED_SUBSCRIBERS: usize = 17;
+pub const MONITOR_FEED_SUBSCRIBERS: usize = 17;
 /// A restarted process may meet its dead predecessor's port before clean-up.
-const MAX_PUBLISHERS: usize = 4;
+pub const MAX_PUBLISHERS: usize = 4;
 const MAX_NODES: usize = 48;
 
 /// A validated session name: 1–32 of `[A-Za-z0-9_-]`.

@@ -1,4 +1,4 @@
-//! quanser4 (seed 000, physical chain of seed-errata.md): regressor identity, Christoffel
+//! quanser4 (seed 000, physical chain of docs/models.md "Errata"): regressor identity, Christoffel
 //! structure, finite-difference derivatives, and M and V against the chain computed
 //! independently with rotation matrices.
 
@@ -46,7 +46,7 @@ struct Body {
     inertia: Matrix3<f64>,
 }
 
-/// The chain of seed-errata.md, table by table: joint origins, axes, CoMs, inertias.
+/// The chain of docs/models.md "Errata", table by table: joint origins, axes, CoMs, inertias.
 fn bodies(p: &Quanser4Params, q: &Vec4) -> Vec<Body> {
     let r1 = Rotation3::from_axis_angle(&Vector3::z_axis(), q[0]);
     let o1 = Vector3::zeros();

@@ -1,8 +1,8 @@
 //! Compares the closed-form robot models against an independent Pinocchio reference.
 //!
 //! `tests/data/reference.json` is produced by `scripts/gen_reference.py`, which builds
-//! both robots as rigid-body chains in Pinocchio from the conventions in DESIGN.md §3 and
-//! the physical chain tables in notes/seed-errata.md (not from any printed closed form).
+//! both robots as rigid-body chains in Pinocchio from the conventions in docs/design.md §3 and
+//! the physical chain tables in docs/models.md "Errata" (not from any printed closed form).
 //! This test needs neither Python nor Pinocchio: it only reads the committed JSON.
 //! See docs/reference-data.md.
 //!

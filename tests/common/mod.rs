@@ -108,7 +108,7 @@ pub fn describe(out: &Output) -> String {
 }
 
 /// Files in /dev/shm of this session other than iceoryx2's per-prefix management
-/// file (which stays by design, see notes/iceoryx2-0.10.md §11).
+/// file (a finished session removes it; `tests/leftovers.rs` checks that).
 pub fn session_shm_files(session: &str) -> Vec<String> {
     let prefix = format!("hilo_{session}_");
     std::fs::read_dir("/dev/shm")
@@ -131,4 +131,28 @@ pub fn remove_session_files(session: &str) {
             }
         }
     }
+}
+
+/// Everything of this session iceoryx2 keeps on the machine: its files in /dev/shm
+/// (management file included) and under iceoryx2's folder in /tmp.
+pub fn session_leftovers(session: &str) -> Vec<String> {
+    let prefix = format!("hilo_{session}_");
+    let mut out = Vec::new();
+    let mut walk = vec![PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")];
+    while let Some(dir) = walk.pop() {
+        let Ok(rd) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() && p.starts_with("/tmp/iceoryx2") {
+                walk.push(p.clone());
+            }
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                out.push(p.display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
 }

@@ -17,7 +17,7 @@ pub use quanser4::Quanser4;
 
 /// Number of joints of every robot hilo models.
 pub const NDOF: usize = 4;
-/// Standard gravity, m/s² (DESIGN.md §3).
+/// Standard gravity, m/s² (docs/design.md §3).
 pub const GRAVITY: f64 = 9.81;
 
 pub type Vec4 = SVector<f64, NDOF>;

@@ -1,6 +1,6 @@
 //! planar4: the redundant 4-link planar revolute arm of seed 001 (chapter 1).
 //!
-//! Conventions (DESIGN.md §3, seed-errata.md): joints about +z, angles from +x, absolute
+//! Conventions (docs/design.md §3, errata in docs/models.md): joints about +z, angles from +x, absolute
 //! angle of link i is q1+…+qi, gravity along −y.
 //!
 //! Structure used for M, C, G and Y alike (so they are consistent by construction):

@@ -1,5 +1,5 @@
 //! quanser4: the Quanser 4-DOF arm of seed 000, built from the physical chain of
-//! notes/seed-errata.md (not from the seed's eq. 1, which has two kinetic errata).
+//! docs/models.md "Errata" (not from the seed's eq. 1, which has two kinetic errata).
 //!
 //! World z up, gravity (0, 0, −g). Waist θ1 about z, shoulder θ2 and elbow θ3 about y
 //! (θ2 > 0 lowers the upper arm), wrist roll θ4 along the forearm. A point at distance d

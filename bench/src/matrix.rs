@@ -4,14 +4,12 @@
 //! like `hilo run`, plus N headless monitors), and collects the plant's figures, its
 //! HdrHistogram log, the steal time and the gap detector's count during the cell.
 
-use std::fs::File;
-use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
-use shared::args::WaitMode;
+use hilo_cli::WaitMode;
+use hilo_cli::supervise::Spec;
 use shared::histogram::Summary;
 use shared::report::{ControllerReport, MonitorReport};
 
@@ -180,133 +178,12 @@ pub fn load1() -> f64 {
         .unwrap_or(0.0)
 }
 
-fn spawn(exe: &Path, args: &[String], log: &Path) -> std::io::Result<Child> {
-    let out = File::create(log)?;
-    let err = out.try_clone()?;
-    let mut cmd = Command::new(exe);
-    cmd.args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::from(out))
-        .stderr(Stdio::from(err));
-    // SAFETY: prctl is async-signal-safe; a killed bench takes its children with it.
-    unsafe {
-        cmd.pre_exec(|| {
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
-            Ok(())
-        });
-    }
-    cmd.spawn()
-}
+pub(crate) use hilo_cli::supervise::{supervise, Proc};
 
-/// Start processes, wait for `main` (index) to finish or `timeout`, then stop the rest:
-/// SIGTERM, `grace`, SIGKILL. Returns the failure, if any. Used by cells and baselines.
-pub(crate) fn supervise(
-    procs: &mut [Proc],
-    main: usize,
-    timeout: Duration,
-    grace: Duration,
-) -> Option<String> {
-    let t0 = Instant::now();
-    let mut failure = None;
-    loop {
-        std::thread::sleep(Duration::from_millis(20));
-        for p in procs.iter_mut() {
-            p.poll();
-        }
-        if let Some(s) = procs[main].status {
-            if !s.success() {
-                failure = Some(format!("{} {}", procs[main].name, describe(&s)));
-            }
-            break;
-        }
-        if let Some(p) = procs
-            .iter()
-            .find(|p| p.status.is_some_and(|s| !s.success()))
-        {
-            failure = Some(format!(
-                "{} {}",
-                p.name,
-                describe(&p.status.expect("checked"))
-            ));
-            break;
-        }
-        if t0.elapsed() > timeout {
-            failure = Some(format!(
-                "timed out after {:.0} s ({} still running)",
-                timeout.as_secs_f64(),
-                procs[main].name
-            ));
-            break;
-        }
-        if shared::signals::stop_requested() {
-            failure = Some("interrupted".into());
-            break;
-        }
-    }
-    // Peers exit on their own after the final message; give them a moment.
-    let until = Instant::now() + grace;
-    while Instant::now() < until && procs.iter().any(|p| p.status.is_none()) {
-        std::thread::sleep(Duration::from_millis(10));
-        for p in procs.iter_mut() {
-            p.poll();
-        }
-    }
-    for p in procs.iter_mut() {
-        p.signal(libc::SIGTERM);
-    }
-    let until = Instant::now() + Duration::from_secs(2);
-    while Instant::now() < until && procs.iter().any(|p| p.status.is_none()) {
-        std::thread::sleep(Duration::from_millis(10));
-        for p in procs.iter_mut() {
-            p.poll();
-        }
-    }
-    for p in procs.iter_mut() {
-        if p.status.is_none() {
-            p.signal(libc::SIGKILL);
-            p.status = p.child.wait().ok();
-        }
-    }
-    failure
-}
-
-fn describe(s: &std::process::ExitStatus) -> String {
-    use std::os::unix::process::ExitStatusExt;
-    match (s.code(), s.signal()) {
-        (Some(c), _) => format!("exited with code {c}"),
-        (None, Some(sig)) => format!("was killed by signal {sig}"),
-        _ => "ended".into(),
-    }
-}
-
-/// A started child process (cells and baselines).
-pub(crate) struct Proc {
-    pub name: String,
-    pub child: Child,
-    pub status: Option<std::process::ExitStatus>,
-}
-
-impl Proc {
-    pub fn start(exe: &Path, args: &[String], log: &Path, name: &str) -> std::io::Result<Proc> {
-        Ok(Proc {
-            name: name.to_string(),
-            child: spawn(exe, args, log)?,
-            status: None,
-        })
-    }
-    fn poll(&mut self) {
-        if self.status.is_none() {
-            if let Ok(Some(s)) = self.child.try_wait() {
-                self.status = Some(s);
-            }
-        }
-    }
-    fn signal(&self, sig: i32) {
-        if self.status.is_none() {
-            // SAFETY: kill on our own child's pid, which we have not reaped yet.
-            unsafe { libc::kill(self.child.id() as i32, sig) };
-        }
-    }
+/// Start one bench process: stdout and stderr into `log`, in a process group of its
+/// own (stopping it stops all of it), dying with the bench.
+pub(crate) fn start(exe: &Path, args: &[String], log: &Path, name: &str) -> Result<Proc, String> {
+    Proc::start(&Spec::new(name, exe, args.to_vec()).log_to(log)).map_err(|e| e.to_string())
 }
 
 /// The plant report's figures the bench uses. Read leniently: a diverged simulation
@@ -333,7 +210,7 @@ struct PlantFigures {
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
-    serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()
+    hilo_cli::supervise::read_json(p).ok()
 }
 
 /// Session name of cell `idx` of this bench process (≤ 32 characters).
@@ -416,14 +293,14 @@ pub fn run_cell(
             "--report={}",
             tmp.join(format!("monitor{m}.json")).display()
         ));
-        match Proc::start(
+        match start(
             exe,
             &a,
             &logs.join(format!("{id}.monitor{m}.log")),
             &format!("monitor {m}"),
         ) {
             Ok(p) => procs.push(p),
-            Err(e) => start_err = Some(format!("cannot start monitor: {e}")),
+            Err(e) => start_err = Some(e),
         }
     }
     if spec.monitors > 0 {
@@ -448,9 +325,9 @@ pub fn run_cell(
         ),
         ("plant", &plant, logs.join(format!("{id}.plant.log"))),
     ] {
-        match Proc::start(exe, args, &log, name) {
+        match start(exe, args, &log, name) {
             Ok(p) => procs.push(p),
-            Err(e) => start_err = Some(format!("cannot start {name}: {e}")),
+            Err(e) => start_err = Some(e),
         }
     }
     let main = procs.len() - 1;

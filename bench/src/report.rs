@@ -1,4 +1,4 @@
-//! The bench's results: ratios against the same-run baselines, the targets of issue 8
+//! The bench's results: ratios against the same-run baselines, the targets of docs/performance.md
 //! (reported, never asserted), the JSON document and the Markdown report.
 
 use std::collections::BTreeMap;
@@ -48,7 +48,7 @@ impl Baseline {
     }
 }
 
-/// The ratios of issue 8. `None` (JSON null) where a needed cell or baseline is missing.
+/// The ratios docs/performance.md defines. `None` (JSON null) where a needed cell or baseline is missing.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Ratios {
     /// Lockstep spin round trip p50 / raw iceoryx2 spin ping-pong p50.
@@ -70,7 +70,7 @@ pub struct Ratios {
     pub compute_p999_ns_max: Option<u64>,
 }
 
-/// A target of issue 8 and whether this run met it.
+/// A target (docs/performance.md, "Ratios and targets") and whether this run met it.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Target {
     pub name: String,
@@ -122,7 +122,7 @@ pub struct MonitorEffect {
 pub struct BenchReport {
     pub meta: Meta,
     pub ratios: Ratios,
-    /// Same as `ratios.compute_p999_ns_max` (issue 8 names it at top level too).
+    /// Same as `ratios.compute_p999_ns_max` (the targets name it at top level too).
     pub compute_p999_ns_max: Option<u64>,
     pub compute_p999_ns_by_controller: BTreeMap<String, u64>,
     pub targets: Vec<Target>,
@@ -302,7 +302,7 @@ fn target(name: &str, want: &str, value: Option<f64>, limit: f64, note: String) 
     }
 }
 
-/// The targets of issue 8, evaluated (reported, never asserted).
+/// The targets of docs/performance.md, evaluated (reported, never asserted).
 pub fn targets(
     r: &Ratios,
     cells: &[CellResult],

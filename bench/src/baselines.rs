@@ -70,8 +70,8 @@ pub struct PeerArgs {
     #[arg(value_enum)]
     pub kind: PeerKind,
     /// Busy-poll (`spin`) or block (`event`: iceoryx2 listener / blocking socket reads).
-    #[arg(long, value_enum, default_value_t = shared::args::WaitMode::Spin)]
-    pub wait: shared::args::WaitMode,
+    #[arg(long, value_enum, default_value_t = hilo_cli::WaitMode::Spin)]
+    pub wait: hilo_cli::WaitMode,
     /// Rendezvous name: iceoryx2 prefix and service names, or the socket path.
     #[arg(long, default_value = "hilo_bench")]
     pub name: String,
@@ -126,7 +126,7 @@ fn peer(a: &PeerArgs) -> Result<(), String> {
     if a.kind != PeerKind::Floor {
         shared::realtime::apply("bench-peer", a.cpu, a.fifo, a.mlock);
     }
-    let spin = a.wait == shared::args::WaitMode::Spin;
+    let spin = a.wait == hilo_cli::WaitMode::Spin;
     let t0 = now_ns();
     let (lat, jit) = match a.kind {
         PeerKind::IoxPing => (iox_ping(a, spin)?, LatencyHistogram::new()),

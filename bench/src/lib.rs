@@ -1,4 +1,4 @@
-//! `hilo bench`: the latency benchmark of issue 8. Runs same-run baselines (atomic
+//! `hilo bench`: the latency benchmark (docs/performance.md). Runs same-run baselines (atomic
 //! floor, raw iceoryx2 ping-pong, Unix-socket ping-pong blocking and spinning,
 //! clock_nanosleep wake-ups) and the loop matrix, and writes a Markdown report, a JSON
 //! document with the ratios, and HdrHistogram interval logs. See docs/performance.md.
@@ -12,11 +12,11 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use shared::args::WaitMode;
+use hilo_cli::WaitMode;
 use shared::histogram::fmt_ns;
 
 use baselines::PeerResult;
-use matrix::{CellSpec, Controller, Mode, Proc, RT_PRIO};
+use matrix::{CellSpec, Controller, Mode, RT_PRIO};
 use report::{Baseline, BenchReport, Meta};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -512,24 +512,24 @@ fn run_baseline(
     let mut procs = Vec::new();
     let mut failure = None;
     if let Some(e) = echo_kind {
-        match Proc::start(
+        match matrix::start(
             exe,
             &args(e, 0, false),
             &logs.join(format!("{id}.echo.log")),
             e,
         ) {
             Ok(p) => procs.push(p),
-            Err(e) => failure = Some(format!("cannot start echo peer: {e}")),
+            Err(e) => failure = Some(e),
         }
     }
-    match Proc::start(
+    match matrix::start(
         exe,
         &args(peer_kind, 1, true),
         &logs.join(format!("{id}.log")),
         peer_kind,
     ) {
         Ok(p) => procs.push(p),
-        Err(e) => failure = Some(format!("cannot start peer: {e}")),
+        Err(e) => failure = Some(e),
     }
     if !procs.is_empty() {
         let main = procs.len() - 1;
@@ -568,7 +568,7 @@ fn run_baseline(
 }
 
 /// Remove the one `…global_mgmt` file iceoryx2 leaves in /dev/shm per prefix even
-/// after a clean exit (notes §11), for the prefixes this bench used.
+/// after a clean exit, for the prefixes this bench used.
 fn remove_prefix_leftovers(prefixes: &[String]) {
     if let Ok(rd) = std::fs::read_dir("/dev/shm") {
         for e in rd.flatten() {
