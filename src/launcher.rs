@@ -8,9 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
-use hilo_cli::supervise::{
-    describe, poll_all, read_json, stop_all, wait_all, Proc, Sink, Spec,
-};
+use hilo_cli::supervise::{describe, poll_all, read_json, stop_all, wait_all, Proc, Sink, Spec};
 use hilo_cli::{CommonArgs, WaitMode};
 use shared::error::{HiloError, Result};
 use shared::histogram::fmt_ns;
@@ -116,8 +114,7 @@ struct RunDir {
 impl RunDir {
     fn create(session: &str) -> Result<RunDir> {
         let path = std::env::temp_dir().join(format!("hilo-{session}-{}", std::process::id()));
-        std::fs::create_dir_all(&path)
-            .map_err(|e| HiloError::file(&path, "cannot create", e))?;
+        std::fs::create_dir_all(&path).map_err(|e| HiloError::file(&path, "cannot create", e))?;
         Ok(RunDir { path })
     }
     fn join(&self, name: &str) -> PathBuf {
@@ -138,7 +135,13 @@ impl Drop for RunDir {
 /// The roles stay in the launcher's process group: the monitor's live view must own
 /// the terminal's foreground group, and a Ctrl-C (or a test killing the group of
 /// `hilo run`) reaches every role at once.
-fn role_spec(exe: &Path, role: &str, args: Vec<String>, dir: &RunDir, stderr: Option<PathBuf>) -> Spec {
+fn role_spec(
+    exe: &Path,
+    role: &str,
+    args: Vec<String>,
+    dir: &RunDir,
+    stderr: Option<PathBuf>,
+) -> Spec {
     let report = dir.join(&format!("{role}.json"));
     let mut all = vec![role.to_string()];
     all.extend(args);
@@ -215,7 +218,13 @@ fn start_monitor(args: &RunArgs, base: &[String], exe: &Path, dir: &RunDir) -> R
 }
 
 /// Start the monitor (first, see [`start_monitor`]), the plant and the controller.
-fn start_roles(args: &RunArgs, common: &CommonArgs, exe: &Path, dir: &RunDir, tui: bool) -> Result<Roles> {
+fn start_roles(
+    args: &RunArgs,
+    common: &CommonArgs,
+    exe: &Path,
+    dir: &RunDir,
+    tui: bool,
+) -> Result<Roles> {
     let base = common.to_args();
     let monitor = if args.no_monitor {
         None
@@ -235,7 +244,13 @@ fn start_roles(args: &RunArgs, common: &CommonArgs, exe: &Path, dir: &RunDir, tu
         (true, true) => &["--cpu=0", "--no-subtask"],
     });
     let log = |role: &str| tui.then(|| dir.log_of(role));
-    let mut procs = vec![Proc::start(&role_spec(exe, "plant", plant_args, dir, log("plant")))?];
+    let mut procs = vec![Proc::start(&role_spec(
+        exe,
+        "plant",
+        plant_args,
+        dir,
+        log("plant"),
+    ))?];
     procs.push(Proc::start(&role_spec(
         exe,
         "controller",
@@ -285,19 +300,18 @@ fn supervise_roles(roles: &mut Roles) -> Ending {
 /// The plant ended. If it finished its run, the others see its final state and exit
 /// on their own; a role that then fails (other than by our SIGTERM) fails the run.
 fn plant_finished(roles: &mut Roles, status: ExitStatus) -> Ending {
-    let mut failure = None;
-    if !status.success() {
-        failure = Some(format!("plant {}", describe(&status)));
+    let failure = if !status.success() {
         stop_all(&mut roles.procs, Duration::from_secs(3));
+        Some(format!("plant {}", describe(&status)))
     } else {
         wait_all(&mut roles.procs, Instant::now() + Duration::from_secs(3));
         stop_all(&mut roles.procs, Duration::from_secs(2));
-        failure = roles.procs[1..].iter().find_map(|r| {
+        roles.procs[1..].iter().find_map(|r| {
             let s = r.status?;
             (!s.success() && s.signal() != Some(libc::SIGTERM))
                 .then(|| format!("{} {}", r.name, describe(&s)))
-        });
-    }
+        })
+    };
     Ending {
         failure,
         interrupted: false,
@@ -317,12 +331,19 @@ fn early_exit(roles: &Roles, clean_exit_since: &mut Option<Instant>) -> Option<S
         None => false,
     })?;
     let s = r.status.expect("checked");
-    Some(format!("{} {} before the plant finished", r.name, describe(&s)))
+    Some(format!(
+        "{} {} before the plant finished",
+        r.name,
+        describe(&s)
+    ))
 }
 
 /// A role's report the summary cannot do without; if it is missing or unreadable the
 /// run fails (unless it was interrupted, or failed already) and its figures stay zero.
-fn required_report<T: serde::de::DeserializeOwned + Default>(role: &Proc, ending: &mut Ending) -> T {
+fn required_report<T: serde::de::DeserializeOwned + Default>(
+    role: &Proc,
+    ending: &mut Ending,
+) -> T {
     match role.read_report() {
         Ok(r) => r,
         Err(e) => {
@@ -376,7 +397,8 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     }
     let cfg = claim_session(&common.session)?;
     signals::install();
-    let exe = std::env::current_exe().map_err(|e| HiloError::file("/proc/self/exe", "cannot find own executable", e))?;
+    let exe = std::env::current_exe()
+        .map_err(|e| HiloError::file("/proc/self/exe", "cannot find own executable", e))?;
     let dir = RunDir::create(&common.session)?;
     // Without --headless the monitor shows the live view on this terminal (it falls
     // back to status lines itself when there is no TTY).

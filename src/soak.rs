@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use hilo_cli::supervise::{describe, stop_all, wait_all, Proc, Sink, Spec};
-use serde::Serialize;
 use hilo_cli::WaitMode;
+use serde::Serialize;
 use shared::report::{write_json, RunSummary};
 
 #[derive(clap::Args, Debug, Clone)]

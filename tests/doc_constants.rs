@@ -104,7 +104,10 @@ fn quotes(text: &str) -> Vec<Quote> {
 #[test]
 fn the_quote_reader_reads_counts_sizes_and_durations() {
     let q = quotes("a `A` = 64 batches, `B_2` = 32 Ki slots\nand `C` =\n2 ms; `lower` = 3, `D`");
-    let got: Vec<(&str, f64, usize)> = q.iter().map(|q| (q.name.as_str(), q.value, q.line)).collect();
+    let got: Vec<(&str, f64, usize)> = q
+        .iter()
+        .map(|q| (q.name.as_str(), q.value, q.line))
+        .collect();
     assert_eq!(
         got,
         vec![("A", 64.0, 1), ("B_2", 32768.0, 1), ("C", 2e6, 2)]

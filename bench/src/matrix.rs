@@ -7,9 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use serde::{Deserialize, Serialize};
-use hilo_cli::WaitMode;
 use hilo_cli::supervise::Spec;
+use hilo_cli::WaitMode;
+use serde::{Deserialize, Serialize};
 use shared::histogram::Summary;
 use shared::report::{ControllerReport, MonitorReport};
 

@@ -43,6 +43,9 @@ where
 
 /// The session named on the command line (see `shared::leftovers::session_in_args`).
 fn session_in_args(argv: &[OsString]) -> String {
-    let args: Vec<String> = argv.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+    let args: Vec<String> = argv
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
     shared::leftovers::session_in_args(&args)
 }

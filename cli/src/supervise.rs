@@ -363,7 +363,10 @@ mod tests {
     fn describe_says_how_it_ended() {
         let s = ExitStatus::from_raw(libc::SIGKILL);
         assert_eq!(describe(&s), "was killed by signal 9 (SIGKILL)");
-        assert_eq!(describe(&ExitStatus::from_raw(1 << 8)), "exited with code 1");
+        assert_eq!(
+            describe(&ExitStatus::from_raw(1 << 8)),
+            "exited with code 1"
+        );
     }
 
     #[test]

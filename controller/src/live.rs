@@ -3,8 +3,8 @@
 
 use std::time::Duration;
 
-use nalgebra::SVector;
 use hilo_cli::args::{CommonArgs, WaitMode};
+use nalgebra::SVector;
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;

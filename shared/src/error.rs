@@ -90,11 +90,7 @@ impl HiloError {
         }
     }
     /// A file operation that failed on `path`.
-    pub fn file(
-        path: impl Into<PathBuf>,
-        action: &'static str,
-        source: std::io::Error,
-    ) -> Self {
+    pub fn file(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
         HiloError::File {
             path: path.into(),
             action,
@@ -115,6 +111,15 @@ impl HiloError {
     }
 }
 
+/// Two errors are equal when they are the same variant and say the same thing
+/// (tests compare errors; causes such as `std::io::Error` have no equality).
+impl PartialEq for HiloError {
+    fn eq(&self, other: &Self) -> bool {
+        std::mem::discriminant(self) == std::mem::discriminant(other)
+            && self.to_string() == other.to_string()
+    }
+}
+
 pub type Result<T> = std::result::Result<T, HiloError>;
 
 #[cfg(test)]
@@ -125,7 +130,10 @@ mod tests {
     #[test]
     fn messages_stay_on_one_line() {
         let e = HiloError::config("a.toml", "run.rate_hz", "expected\n  a number");
-        assert_eq!(e.to_string(), "a.toml: field `run.rate_hz`: expected a number");
+        assert_eq!(
+            e.to_string(),
+            "a.toml: field `run.rate_hz`: expected a number"
+        );
         assert_eq!(e.exit_code(), 2);
         assert_eq!(HiloError::Usage("x\ny".into()).to_string(), "x y");
     }
@@ -144,6 +152,11 @@ mod tests {
         let e = HiloError::file("/x/summary.json", "cannot write summary", io);
         assert_eq!(e.to_string(), "/x/summary.json: cannot write summary: gone");
         assert_eq!(e.source().map(|s| s.to_string()).as_deref(), Some("gone"));
+        assert_ne!(
+            e,
+            HiloError::Io(e.to_string()),
+            "same words, another variant"
+        );
         let from: HiloError = std::io::Error::other("boom").into();
         assert!(matches!(from, HiloError::System(_)));
         assert_eq!(from.exit_code(), 1);
