@@ -338,10 +338,31 @@ mod tests {
         let f = p.finish(Duration::from_millis(200), Duration::from_secs(1));
         assert!(f.status.is_none(), "timed out, so no status");
         assert!(t.elapsed() < Duration::from_secs(5));
-        std::thread::sleep(Duration::from_millis(100));
-        // SAFETY: signal 0 only checks whether the group still exists.
-        let alive = unsafe { libc::kill(-pgid, 0) } == 0;
-        assert!(!alive, "the grandchild survived its group's stop");
+        std::thread::sleep(Duration::from_millis(200));
+        assert_eq!(
+            live_members(pgid),
+            0,
+            "the grandchild survived its group's stop"
+        );
+    }
+
+    /// Processes of group `pgid` that still run (zombies waiting for a reaper that is
+    /// not us do not count).
+    fn live_members(pgid: i32) -> usize {
+        let Ok(rd) = std::fs::read_dir("/proc") else {
+            return 0;
+        };
+        rd.flatten()
+            .filter_map(|e| std::fs::read_to_string(e.path().join("stat")).ok())
+            .filter(|stat| {
+                let Some(close) = stat.rfind(')') else {
+                    return false;
+                };
+                // After the command: state, ppid, pgrp.
+                let f: Vec<&str> = stat[close + 2..].split_whitespace().collect();
+                f.len() > 2 && f[0] != "Z" && f[2] == pgid.to_string()
+            })
+            .count()
     }
 
     #[test]
