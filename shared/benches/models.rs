@@ -1,4 +1,4 @@
-//! Per-call cost of the model functions, both robots (`cargo bench -p shared`).
+//! Per-call cost of the model functions, both robots (`cargo bench -p hilo-shared`).
 //! Inputs go through `black_box` so nothing is constant-folded; results too.
 
 use std::hint::black_box;
