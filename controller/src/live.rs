@@ -250,7 +250,7 @@ where
             }
             Next::PlantGone => {
                 eprintln!("controller: the plant is gone (no state for {} s, no live plant node); exiting", PLANT_SILENT_NS / 1_000_000_000);
-                exit_error = Some(HiloError::Io("the plant died".into()));
+                exit_error = Some(HiloError::peer_died("plant", "went silent"));
                 break;
             }
         };

@@ -23,7 +23,7 @@ pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<()> {
         }
         let now = now_ns();
         if peers.plant_gone(&live.model, now, &cfg) && !(args.wait_for_plant || args.stay) {
-            return Err(shared::HiloError::Io("the plant died".into()));
+            return Err(shared::HiloError::peer_died("plant", "went silent"));
         }
         peers.controller_silence(&live.model, now);
         if now >= next_line {
