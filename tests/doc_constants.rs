@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 /// Docs that quote constants.
-const DOCS: [&str; 2] = ["docs/loop.md", "docs/monitor.md"];
+const DOCS: [&str; 3] = ["docs/design.md", "docs/loop.md", "docs/monitor.md"];
 
 /// Every constant the docs may quote, in base units (a count, or nanoseconds).
 fn constants() -> Vec<(&'static str, f64)> {
