@@ -2,7 +2,7 @@
 //! duplicates nothing and that no process grows (RSS sampled from /proc). Not part of
 //! the default test run; the figures go to docs/reliability.md.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use hilo_cli::supervise::{describe, stop_all, wait_all, Proc, Sink, Spec};
@@ -97,23 +97,9 @@ fn roles_of(parent: u32) -> Vec<(u32, String)> {
     out
 }
 
-pub fn run(args: &SoakArgs) -> i32 {
-    if !(args.duration.is_finite() && args.duration > 0.0) {
-        eprintln!(
-            "hilo soak: error: --duration {}: must be a number of seconds > 0",
-            args.duration
-        );
-        return 2;
-    }
-    let exe = match std::env::current_exe() {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("hilo soak: error: {e}");
-            return 1;
-        }
-    };
-    let session = format!("soak-{}", std::process::id());
-    let summary_path = std::env::temp_dir().join(format!("hilo-soak-{}.json", std::process::id()));
+/// Start `hilo run` in lockstep, in a process group of its own.
+fn start_run(args: &SoakArgs, session: &str, summary_path: &Path) -> Result<Proc, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     // Lockstep runs far faster than real time: give it more simulated time than it can
     // use, and stop it by signal when the wall-clock duration is over.
     let mut run = vec!["run".to_string()];
@@ -130,42 +116,39 @@ pub fn run(args: &SoakArgs) -> i32 {
     ]);
     let mut spec = Spec::new("hilo run", &exe, run);
     spec.stdout = Sink::Null;
-    let mut child = match Proc::start(&spec) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("hilo soak: error: {e}");
-            return 1;
-        }
-    };
-    let t0 = Instant::now();
+    Proc::start(&spec).map_err(|e| e.to_string())
+}
+
+/// The roles' RSS once the warm-up is over.
+fn first_rss(run: &Proc) -> Vec<RoleRss> {
+    roles_of(run.child.id())
+        .into_iter()
+        .map(|(pid, role)| {
+            let k = rss_kib(pid).unwrap_or(0);
+            RoleRss {
+                role,
+                pid,
+                rss_start_kib: k,
+                rss_end_kib: k,
+                growth_kib: 0,
+            }
+        })
+        .collect()
+}
+
+/// Let the run go for the soak's duration, sampling the roles' RSS; an error if it
+/// ended on its own.
+fn watch(args: &SoakArgs, run: &mut Proc, t0: Instant) -> Result<Vec<RoleRss>, String> {
     let warmup = Duration::from_secs_f64((args.duration * 0.05).clamp(1.0, 10.0));
     let mut rss: Vec<RoleRss> = Vec::new();
     let mut last_print = Instant::now();
-    eprintln!(
-        "hilo soak: {} s of lockstep ({}), session `{session}`",
-        args.duration,
-        args.wait.as_str()
-    );
     while t0.elapsed().as_secs_f64() < args.duration {
         std::thread::sleep(Duration::from_millis(200));
-        if let Some(s) = child.poll() {
-            eprintln!("hilo soak: error: the run ended early: it {}", describe(&s));
-            return 1;
+        if let Some(s) = run.poll() {
+            return Err(format!("the run ended early: it {}", describe(&s)));
         }
         if rss.is_empty() && t0.elapsed() >= warmup {
-            rss = roles_of(child.child.id())
-                .into_iter()
-                .map(|(pid, role)| {
-                    let k = rss_kib(pid).unwrap_or(0);
-                    RoleRss {
-                        role,
-                        pid,
-                        rss_start_kib: k,
-                        rss_end_kib: k,
-                        growth_kib: 0,
-                    }
-                })
-                .collect();
+            rss = first_rss(run);
         }
         for r in rss.iter_mut() {
             if let Some(k) = rss_kib(r.pid) {
@@ -186,13 +169,51 @@ pub fn run(args: &SoakArgs) -> i32 {
             );
         }
     }
-    // Stop it as Ctrl-C would (the whole group at once), and give it time to write
-    // its summary.
-    child.signal(libc::SIGINT);
-    let runs = std::slice::from_mut(&mut child);
+    Ok(rss)
+}
+
+/// Stop the run as Ctrl-C would (the whole group at once), and give it time to write
+/// its summary.
+fn stop(mut run: Proc) {
+    run.signal(libc::SIGINT);
+    let runs = std::slice::from_mut(&mut run);
     if !wait_all(runs, Instant::now() + Duration::from_secs(30)) {
         stop_all(runs, Duration::from_secs(5));
     }
+}
+
+pub fn run(args: &SoakArgs) -> i32 {
+    if !(args.duration.is_finite() && args.duration > 0.0) {
+        eprintln!(
+            "hilo soak: error: --duration {}: must be a number of seconds > 0",
+            args.duration
+        );
+        return 2;
+    }
+    let session = format!("soak-{}", std::process::id());
+    let summary_path = std::env::temp_dir().join(format!("hilo-soak-{}.json", std::process::id()));
+    let mut child = match start_run(args, &session, &summary_path) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("hilo soak: error: cannot start hilo run: {e}");
+            return 1;
+        }
+    };
+    eprintln!(
+        "hilo soak: {} s of lockstep ({}), session `{session}`",
+        args.duration,
+        args.wait.as_str()
+    );
+    let t0 = Instant::now();
+    let watched = watch(args, &mut child, t0);
+    stop(child);
+    let rss = match watched {
+        Ok(rss) => rss,
+        Err(e) => {
+            eprintln!("hilo soak: error: {e}");
+            return 1;
+        }
+    };
     let wall_s = t0.elapsed().as_secs_f64();
     let summary: RunSummary = match hilo_cli::supervise::read_json(&summary_path).ok() {
         Some(s) => s,
@@ -202,6 +223,11 @@ pub fn run(args: &SoakArgs) -> i32 {
         }
     };
     let _ = std::fs::remove_file(&summary_path);
+    finish(args, summary, rss, wall_s)
+}
+
+/// Judge the soak from the run's summary and the RSS samples; print and write the report.
+fn finish(args: &SoakArgs, summary: RunSummary, rss: Vec<RoleRss>, wall_s: f64) -> i32 {
     // The loop itself must lose and duplicate nothing. The monitor may fall behind
     // when the machine is overloaded (it never slows the loop); its losses are
     // reported, with the stalls and steal time that explain them, not failed on.
