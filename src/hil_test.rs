@@ -7,6 +7,8 @@ use std::time::{Duration, Instant};
 
 use hilo_cli::supervise::{Proc, Sink, Spec};
 
+use crate::launcher::EXIT_EXPECTATION_FAILED;
+
 use hilo_cli::WaitMode;
 use shared::expect::Outcome;
 use shared::report::RunSummary;
@@ -97,23 +99,53 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
     };
     let session = format!("hilotest-{}-{idx}", std::process::id());
     let summary_path = dir.join(format!("{idx}-{name}.json"));
+    // A paced run takes its duration in real time; a hung one must not hang the suite.
+    let timeout = Duration::from_secs_f64(sc.run.duration_s.max(1.0) * 10.0 + 120.0);
+    let run = run_args(file, &session, &summary_path, args);
+    let (code, output) = run_once(exe, run, timeout);
+    let seconds = t.elapsed().as_secs_f64();
+    let summary: Option<RunSummary> = hilo_cli::supervise::read_json(&summary_path).ok();
+    let _ = std::fs::remove_file(&summary_path);
+    remove_management_files(&session);
+    let expectations = summary
+        .as_ref()
+        .map(|s| s.expectations.clone())
+        .unwrap_or_default();
+    let failure = summary.as_ref().and_then(|s| s.failure.clone());
+    let reason = verdict(code, failure, &expectations, timeout, &output);
+    CaseResult {
+        name: sc.name,
+        file: file.into(),
+        seconds,
+        pass: reason.is_none(),
+        reason,
+        expectations,
+        output,
+    }
+}
+
+/// `hilo run` for one case: headless, its own session and summary file.
+fn run_args(file: &Path, session: &str, summary: &Path, args: &TestArgs) -> Vec<String> {
     let mut run = vec![
         "run".to_string(),
         file.display().to_string(),
         "--headless".into(),
         format!("--session={session}"),
-        format!("--summary={}", summary_path.display()),
+        format!("--summary={}", summary.display()),
         format!("--wait={}", args.wait.as_str()),
     ];
     if args.lockstep {
         run.push("--lockstep".into());
     }
+    run
+}
+
+/// Run `hilo <run>` to its end (or `timeout`); its exit code and all it printed.
+fn run_once(exe: &Path, run: Vec<String>, timeout: Duration) -> (Option<i32>, String) {
     let mut spec = Spec::new("hilo run", exe, run);
     spec.stdout = Sink::Pipe;
     spec.stderr = Sink::Pipe;
-    // A paced run takes its duration in real time; a hung one must not hang the suite.
-    let timeout = Duration::from_secs_f64(sc.run.duration_s.max(1.0) * 10.0 + 120.0);
-    let (code, output) = match Proc::start(&spec) {
+    match Proc::start(&spec) {
         Ok(p) => {
             let f = p.finish(timeout, Duration::from_secs(5));
             let code = match f.status {
@@ -123,17 +155,17 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
             (code, format!("{}{}", f.stdout, f.stderr))
         }
         Err(e) => (None, e.to_string()),
-    };
-    let seconds = t.elapsed().as_secs_f64();
-    let summary: Option<RunSummary> = std::fs::read_to_string(&summary_path)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok());
-    let _ = std::fs::remove_file(&summary_path);
-    remove_management_files(&session);
-    let expectations = summary
-        .as_ref()
-        .map(|s| s.expectations.clone())
-        .unwrap_or_default();
+    }
+}
+
+/// Why a case failed, in one line; `None` if it passed.
+fn verdict(
+    code: Option<i32>,
+    failure: Option<String>,
+    expectations: &[Outcome],
+    timeout: Duration,
+    output: &str,
+) -> Option<String> {
     let failed: Vec<String> = expectations
         .iter()
         .filter(|o| !o.pass)
@@ -146,10 +178,10 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
             ),
         })
         .collect();
-    let reason = match (code, summary.as_ref().and_then(|s| s.failure.clone())) {
+    match (code, failure) {
         (Some(0), _) => None,
         (_, Some(f)) => Some(format!("run failed: {f}")),
-        (Some(3), _) if !failed.is_empty() => {
+        (Some(EXIT_EXPECTATION_FAILED), _) if !failed.is_empty() => {
             Some(format!("expectation failed: {}", failed.join("; ")))
         }
         (Some(EXIT_TIMED_OUT), _) => Some(format!(
@@ -158,18 +190,9 @@ fn run_case(exe: &Path, file: &Path, idx: usize, args: &TestArgs, dir: &Path) ->
         )),
         (Some(c), _) => Some(format!(
             "hilo run exited with code {c}: {}",
-            last_line(&output)
+            last_line(output)
         )),
         (None, _) => Some("hilo run was killed".to_string()),
-    };
-    CaseResult {
-        name: sc.name,
-        file: file.into(),
-        seconds,
-        pass: reason.is_none(),
-        reason,
-        expectations,
-        output,
     }
 }
 
