@@ -5,12 +5,12 @@
 
 use std::time::Duration;
 
+use hilo_cli::args::{CommonArgs, WaitMode};
 use hilo_wire::cycle::{ControllerCycle, Event};
 use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
 use nalgebra::SVector;
-use shared::args::{CommonArgs, WaitMode};
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;

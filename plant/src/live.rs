@@ -5,13 +5,13 @@
 
 use std::time::Duration;
 
+use hilo_cli::args::{CommonArgs, WaitMode};
 use hilo_wire::cycle::{Liveness, PlantCycle, PlantTiming, Verdict};
 use hilo_wire::messages::{
     flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg,
 };
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
-use shared::args::{CommonArgs, WaitMode};
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;

@@ -31,7 +31,7 @@ pub type Listen = Listener<Svc>;
 /// for it: queues overflow safely (oldest sample dropped), gaps show in the seq.
 pub const MONITOR_BUFFER: usize = 1024;
 /// Enough subscribers for the controller plus 16 monitors plus a spare.
-const MAX_SUBSCRIBERS: usize = 24;
+pub const MAX_SUBSCRIBERS: usize = 24;
 /// Batches a monitor may queue on `hilo/<session>/monitor`: 128 × 64 = 8192 cycles,
 /// 27 ms of a spinning lockstep loop, 8 s at 1 kHz — deep enough that a monitor need
 /// wake only every few ms (each wake-up of a monitor on a 2-core machine preempts a
@@ -51,9 +51,9 @@ pub const TAP_TELEMETRY_BUFFER: usize = 4096;
 /// subscribers would reserve ~40 MB each for nothing.
 const LATCHED_BUFFER: usize = 8;
 /// 16 monitors and a spare.
-const MONITOR_FEED_SUBSCRIBERS: usize = 17;
+pub const MONITOR_FEED_SUBSCRIBERS: usize = 17;
 /// A restarted process may meet its dead predecessor's port before clean-up.
-const MAX_PUBLISHERS: usize = 4;
+pub const MAX_PUBLISHERS: usize = 4;
 const MAX_NODES: usize = 48;
 
 /// A validated session name: 1–32 of `[A-Za-z0-9_-]`.
