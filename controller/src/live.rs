@@ -6,7 +6,7 @@
 use std::time::Duration;
 
 use hilo_wire::cycle::{ControllerCycle, Event};
-use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, ValidPart};
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
 use nalgebra::SVector;
@@ -155,12 +155,15 @@ fn next_state(ports: &Ports, sess: &Session, last_rx: u64) -> Result<Next> {
     let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
     loop {
         let mut newest: Option<StateMsg> = None;
-        // Drain: if we fell behind, answer the newest state, not a stale one.
+        // Drain: if we fell behind, answer the newest state, not a stale one. Only the
+        // valid part is copied: the 16-joint padding never crosses the cores.
         while let Some(s) = ports.state.receive().map_err(|source| WireError::Receive {
             service: "state",
             source,
         })? {
-            newest = Some(*s);
+            newest
+                .get_or_insert_with(StateMsg::zeroed)
+                .copy_valid_from(&s);
         }
         if let Some(st) = newest {
             return Ok(Next::State(st));
@@ -345,7 +348,7 @@ where
     }
 
     fn send_torque(&self, t: &TorqueMsg) -> Result<()> {
-        session::send(&self.ports.torque, *t)?;
+        session::send_valid(&self.ports.torque, t)?;
         let _ = self.ports.torque_notify.notify();
         Ok(())
     }

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use hilo_wire::cycle::{Liveness, PlantCycle, PlantTiming, Verdict};
 use hilo_wire::messages::{
-    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg,
+    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg, ValidPart,
 };
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
@@ -371,7 +371,7 @@ where
 
     fn send_state(&mut self) -> Result<()> {
         self.state.t_pub_ns = now_ns();
-        session::send(&self.ports.state, self.state)?;
+        session::send_valid(&self.ports.state, &self.state)?;
         let _ = self.ports.state_notify.notify();
         Ok(())
     }
@@ -425,7 +425,9 @@ where
     fn drain_torques(&mut self) {
         while let Ok(Some(sample)) = self.ports.torque.receive() {
             let a = now_ns();
-            let t = *sample;
+            // Only the valid part: the 16-joint padding never crosses the cores.
+            let mut t = TorqueMsg::zeroed();
+            t.copy_valid_from(&sample);
             drop(sample);
             self.take(&t, a);
         }

@@ -287,6 +287,70 @@ pub fn get_str(src: &[u8]) -> String {
     String::from_utf8_lossy(&src[..end]).into_owned()
 }
 
+/// Messages whose hot-path copies take only the valid part: the header and the first
+/// n entries of each joint array. A 16-joint message of a 4-joint robot is mostly
+/// padding; copying it whole moves 8 cache lines between the cores instead of 4, which
+/// cost the 4-joint round trip ~10 % (measured, docs/performance.md).
+pub trait ValidPart: Sized {
+    /// Write `src`'s valid part to `dst`, leaving the entries past n as they are.
+    ///
+    /// # Safety
+    /// `dst` must be valid for writes of `Self` and every byte of it initialised memory
+    /// (a sample in iceoryx2 shared memory is: zero-filled at creation, then written).
+    unsafe fn write_valid(dst: *mut Self, src: &Self);
+    /// Copy `src`'s valid part into `self`.
+    fn copy_valid_from(&mut self, src: &Self) {
+        // SAFETY: `self` is a valid, initialised `Self`.
+        unsafe { Self::write_valid(self, src) }
+    }
+}
+
+/// Copy the first `n` entries of `src` to the array at `dst`.
+///
+/// # Safety
+/// `dst` must be valid for writes of `MAX_JOINTS` f64.
+#[inline]
+unsafe fn write_head(dst: *mut [f64; MAX_JOINTS], src: &[f64; MAX_JOINTS], n: usize) {
+    std::ptr::copy_nonoverlapping(src.as_ptr(), dst.cast::<f64>(), n.min(MAX_JOINTS));
+}
+
+impl ValidPart for StateMsg {
+    #[inline]
+    unsafe fn write_valid(dst: *mut Self, src: &Self) {
+        use std::ptr::addr_of_mut;
+        addr_of_mut!((*dst).seq).write(src.seq);
+        addr_of_mut!((*dst).run_id).write(src.run_id);
+        addr_of_mut!((*dst).t_sim).write(src.t_sim);
+        addr_of_mut!((*dst).t_tick_ns).write(src.t_tick_ns);
+        addr_of_mut!((*dst).t_pub_ns).write(src.t_pub_ns);
+        addr_of_mut!((*dst).prev_round_trip_ns).write(src.prev_round_trip_ns);
+        addr_of_mut!((*dst).n_joints).write(src.n_joints);
+        addr_of_mut!((*dst).flags).write(src.flags);
+        addr_of_mut!((*dst).f_ext).write(src.f_ext);
+        let n = src.n();
+        write_head(addr_of_mut!((*dst).q), &src.q, n);
+        write_head(addr_of_mut!((*dst).qd), &src.qd, n);
+        write_head(addr_of_mut!((*dst).tau_applied), &src.tau_applied, n);
+    }
+}
+
+impl ValidPart for TorqueMsg {
+    #[inline]
+    unsafe fn write_valid(dst: *mut Self, src: &Self) {
+        use std::ptr::addr_of_mut;
+        addr_of_mut!((*dst).seq).write(src.seq);
+        addr_of_mut!((*dst).run_id).write(src.run_id);
+        addr_of_mut!((*dst).t_state_pub_ns).write(src.t_state_pub_ns);
+        addr_of_mut!((*dst).t_recv_ns).write(src.t_recv_ns);
+        addr_of_mut!((*dst).t_compute_start_ns).write(src.t_compute_start_ns);
+        addr_of_mut!((*dst).t_compute_end_ns).write(src.t_compute_end_ns);
+        addr_of_mut!((*dst).controller_id).write(src.controller_id);
+        addr_of_mut!((*dst).n_joints).write(src.n_joints);
+        addr_of_mut!((*dst)._reserved).write(src._reserved);
+        write_head(addr_of_mut!((*dst).tau), &src.tau, src.n());
+    }
+}
+
 impl StateMsg {
     pub fn zeroed() -> Self {
         StateMsg {
@@ -572,6 +636,29 @@ mod tests {
         t.tau[2] = 0.0;
         t.tau[9] = f64::NAN; // beyond n: not part of the message
         assert!(t.is_finite() && t.check().is_ok());
+    }
+
+    #[test]
+    fn a_valid_part_copy_takes_header_and_n_entries_only() {
+        let mut src = StateMsg::zeroed();
+        src.set_joints(&[1.0, 2.0, 3.0, 4.0], &[5.0; 4], &[6.0; 4]);
+        (src.seq, src.run_id, src.flags, src.f_ext) = (7, 8, 9, [1.5, 2.5, 3.5]);
+        let mut dst = StateMsg::zeroed();
+        dst.q[4] = 99.0;
+        dst.copy_valid_from(&src);
+        assert_eq!((dst.seq, dst.run_id, dst.flags, dst.n()), (7, 8, 9, 4));
+        assert_eq!(
+            (dst.q(), dst.qd(), dst.tau_applied()),
+            (src.q(), src.qd(), src.tau_applied())
+        );
+        assert_eq!(dst.f_ext, src.f_ext);
+        assert_eq!(dst.q[4], 99.0, "past n: left alone");
+        let mut t = TorqueMsg::zeroed();
+        t.set_tau(&[1.0, -2.0, 3.0]);
+        (t.seq, t.controller_id, t.t_compute_end_ns) = (3, 4, 5);
+        let mut u = TorqueMsg::zeroed();
+        u.copy_valid_from(&t);
+        assert!(u.same_answer(&t) && u.t_compute_end_ns == 5);
     }
 
     #[test]

@@ -17,7 +17,9 @@ use iceoryx2::service::builder::publish_subscribe::{
 };
 
 use crate::error::{WireError, WireResult as Result};
-use crate::messages::{MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use crate::messages::{
+    MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, ValidPart,
+};
 
 pub type Svc = ipc::Service;
 pub type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
@@ -363,6 +365,29 @@ pub fn listener(svc: &EventSvc, name: &str) -> Result<Listen> {
             service: name.to_string(),
             source,
         })
+}
+
+/// Publish `msg`'s valid part (header and n entries, [`ValidPart`]) written straight
+/// into the loaned sample; returns how many subscribers received it. The hot path's
+/// send: a 4-joint state moves the cache lines it uses, not the 16-joint padding.
+#[inline]
+pub fn send_valid<T>(p: &Pub<T>, msg: &T) -> Result<usize>
+where
+    T: std::fmt::Debug + ZeroCopySend + ValidPart,
+{
+    let mut sample = p
+        .loan_uninit()
+        .map_err(|e| WireError::Send { source: e.into() })?;
+    // SAFETY: the loaned payload is valid for writes of T and lies in iceoryx2's
+    // shared memory, which is zero-filled when the service is created and only ever
+    // holds written samples, so every byte is initialised; `write_valid` writes the
+    // header and n entries, and the entries past n (never read: accessors stop at n)
+    // keep an earlier sample's values.
+    let sample = unsafe {
+        T::write_valid(sample.payload_mut().as_mut_ptr(), msg);
+        sample.assume_init()
+    };
+    sample.send().map_err(|source| WireError::Send { source })
 }
 
 /// Publish a copy of `msg`; returns how many subscribers received it.
