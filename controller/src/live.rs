@@ -139,34 +139,35 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
     })
 }
 
-/// What waiting for the plant produced. Not boxed: the hot path allocates nothing.
-#[allow(clippy::large_enum_variant)]
+/// What waiting for the plant produced.
 enum Next {
-    State(StateMsg),
+    /// The newest state is in the caller's buffer.
+    State,
     /// SIGINT/SIGTERM.
     Stop,
     /// No state for `PLANT_SILENT_NS` and no live plant node in the session.
     PlantGone,
 }
 
-/// Wait for the newest state sample (`last_rx`: when the last one came, 0 = never).
-fn next_state(ports: &Ports, sess: &Session, last_rx: u64) -> Result<Next> {
+/// Wait for the newest state sample, copied into `rx` (`last_rx`: when the last one
+/// came, 0 = never). `rx` is the caller's: no 464-byte message is built or moved per
+/// cycle on the way to the law.
+fn next_state(ports: &Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) -> Result<Next> {
     let mut spins: u32 = 0;
     let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
     loop {
-        let mut newest: Option<StateMsg> = None;
+        let mut got = false;
         // Drain: if we fell behind, answer the newest state, not a stale one. Only the
         // valid part is copied: the 16-joint padding never crosses the cores.
         while let Some(s) = ports.state.receive().map_err(|source| WireError::Receive {
             service: "state",
             source,
         })? {
-            newest
-                .get_or_insert_with(StateMsg::zeroed)
-                .copy_valid_from(&s);
+            rx.copy_valid_from(&s);
+            got = true;
         }
-        if let Some(st) = newest {
-            return Ok(Next::State(st));
+        if got {
+            return Ok(Next::State);
         }
         let check_now = match &ports.state_listen {
             Some(l) => {
@@ -290,9 +291,10 @@ where
     /// Answer states until the run is over, a stop is asked, or the plant is gone.
     fn serve(&mut self, args: &LiveArgs) -> Result<()> {
         let mut last_rx: u64 = 0;
+        let mut s = StateMsg::zeroed();
         loop {
-            let s = match next_state(&self.ports, &self.sess, last_rx)? {
-                Next::State(s) => s,
+            match next_state(&self.ports, &self.sess, last_rx, &mut s)? {
+                Next::State => {}
                 Next::Stop => return Ok(()),
                 Next::PlantGone => {
                     let secs = PLANT_SILENT_NS / 1_000_000_000;
@@ -309,7 +311,7 @@ where
                     self.cycle.plant_gone();
                     continue;
                 }
-            };
+            }
             let t_recv = now_ns();
             last_rx = t_recv;
             match self.cycle.on_state(&s) {

@@ -220,6 +220,8 @@ struct Plant<'a, R, const TD: usize, const NP: usize> {
     tap: Option<Tap>,
     cycle: PlantCycle,
     state: StateMsg,
+    /// Where received torques land (their valid part).
+    rx: TorqueMsg,
     q: Vec4,
     qd: Vec4,
     /// The torque integrated over the last interval (the next state's `tau_applied`).
@@ -273,6 +275,7 @@ where
             ports,
             tap: Some(tap),
             state,
+            rx: TorqueMsg::zeroed(),
             h: Hists::default(),
             c: Counters::default(),
             stats_msg: StatsMsg::zeroed(role::PLANT),
@@ -426,9 +429,9 @@ where
         while let Ok(Some(sample)) = self.ports.torque.receive() {
             let a = now_ns();
             // Only the valid part: the 16-joint padding never crosses the cores.
-            let mut t = TorqueMsg::zeroed();
-            t.copy_valid_from(&sample);
+            self.rx.copy_valid_from(&sample);
             drop(sample);
+            let t = self.rx;
             self.take(&t, a);
         }
     }
