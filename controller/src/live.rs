@@ -6,7 +6,7 @@
 use std::time::Duration;
 
 use hilo_wire::cycle::{ControllerCycle, Event};
-use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, ValidPart};
+use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
 use nalgebra::SVector;
@@ -163,7 +163,7 @@ fn next_state(ports: &Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) ->
             service: "state",
             source,
         })? {
-            rx.copy_valid_from(&s);
+            rx.copy_feedback_from(&s);
             got = true;
         }
         if got {

@@ -393,6 +393,19 @@ impl StateMsg {
         put(&mut self.qd, qd);
         put(&mut self.tau_applied, tau_applied);
     }
+    /// Copy what a controller feeds back on (header, `f_ext`, n entries of `q` and
+    /// `qd`), not `tau_applied`: a 4-joint state then crosses the cores in the 3 cache
+    /// lines it took before it had room for 16 joints. `self.tau_applied` is left as is.
+    pub fn copy_feedback_from(&mut self, src: &StateMsg) {
+        let n = src.n();
+        (self.seq, self.run_id, self.t_sim) = (src.seq, src.run_id, src.t_sim);
+        (self.t_tick_ns, self.t_pub_ns) = (src.t_tick_ns, src.t_pub_ns);
+        self.prev_round_trip_ns = src.prev_round_trip_ns;
+        (self.n_joints, self.flags, self.f_ext) = (src.n_joints, src.flags, src.f_ext);
+        self.q[..n].copy_from_slice(&src.q[..n]);
+        self.qd[..n].copy_from_slice(&src.qd[..n]);
+    }
+
     /// n fits, every value is finite.
     pub fn check(&self) -> Result<(), MsgError> {
         check_n(self.n_joints)?;
@@ -653,6 +666,10 @@ mod tests {
         );
         assert_eq!(dst.f_ext, src.f_ext);
         assert_eq!(dst.q[4], 99.0, "past n: left alone");
+        let mut fb = StateMsg::zeroed();
+        fb.copy_feedback_from(&src);
+        assert_eq!((fb.q(), fb.qd(), fb.seq), (src.q(), src.qd(), 7));
+        assert_eq!(fb.tau_applied(), &[0.0; 4], "feedback leaves tau_applied");
         let mut t = TorqueMsg::zeroed();
         t.set_tau(&[1.0, -2.0, 3.0]);
         (t.seq, t.controller_id, t.t_compute_end_ns) = (3, 4, 5);
