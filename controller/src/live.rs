@@ -413,7 +413,8 @@ where
             tel.manipulability,
             self.law.theta_hat(),
         );
-        let _ = session::send(&self.ports.telemetry, self.tel);
+        // The valid part only: a law without estimates sends 3 of the 26 cache lines.
+        let _ = session::send_valid(&self.ports.telemetry, &self.tel);
     }
 
     fn send_stats_now_and_then(&mut self, now: u64) {

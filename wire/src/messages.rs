@@ -351,6 +351,33 @@ impl ValidPart for TorqueMsg {
     }
 }
 
+impl ValidPart for TelemetryMsg {
+    #[inline]
+    unsafe fn write_valid(dst: *mut Self, src: &Self) {
+        use std::ptr::addr_of_mut;
+        addr_of_mut!((*dst).seq).write(src.seq);
+        addr_of_mut!((*dst).t_sim).write(src.t_sim);
+        addr_of_mut!((*dst).n_theta).write(src.n_theta);
+        addr_of_mut!((*dst).task_dim).write(src.task_dim);
+        addr_of_mut!((*dst).n_joints).write(src.n_joints);
+        addr_of_mut!((*dst)._reserved).write(src._reserved);
+        addr_of_mut!((*dst).theta_hat_dot_norm).write(src.theta_hat_dot_norm);
+        addr_of_mut!((*dst).manipulability).write(src.manipulability);
+        addr_of_mut!((*dst).compute_ns).write(src.compute_ns);
+        addr_of_mut!((*dst).x).write(src.x);
+        addr_of_mut!((*dst).x_des).write(src.x_des);
+        addr_of_mut!((*dst).task_err).write(src.task_err);
+        write_head(addr_of_mut!((*dst).q_des), &src.q_des, src.n());
+        write_head(addr_of_mut!((*dst).joint_err), &src.joint_err, src.n());
+        let n_theta = (src.n_theta as usize).min(MAX_PARAMS);
+        std::ptr::copy_nonoverlapping(
+            src.theta_hat.as_ptr(),
+            addr_of_mut!((*dst).theta_hat).cast::<f64>(),
+            n_theta,
+        );
+    }
+}
+
 impl StateMsg {
     pub fn zeroed() -> Self {
         StateMsg {
