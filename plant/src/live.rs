@@ -8,7 +8,7 @@ use std::time::Duration;
 use hilo_cli::args::{CommonArgs, WaitMode};
 use hilo_wire::cycle::{Liveness, PlantCycle, PlantTiming, Verdict};
 use hilo_wire::messages::{
-    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg,
+    flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg, ValidPart,
 };
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
@@ -220,6 +220,8 @@ struct Plant<'a, R, const TD: usize, const NP: usize> {
     tap: Option<Tap>,
     cycle: PlantCycle,
     state: StateMsg,
+    /// Where received torques land (their valid part).
+    rx: TorqueMsg,
     q: Vec4,
     qd: Vec4,
     /// The torque integrated over the last interval (the next state's `tau_applied`).
@@ -273,6 +275,7 @@ where
             ports,
             tap: Some(tap),
             state,
+            rx: TorqueMsg::zeroed(),
             h: Hists::default(),
             c: Counters::default(),
             stats_msg: StatsMsg::zeroed(role::PLANT),
@@ -371,7 +374,7 @@ where
 
     fn send_state(&mut self) -> Result<()> {
         self.state.t_pub_ns = now_ns();
-        session::send(&self.ports.state, self.state)?;
+        session::send_valid(&self.ports.state, &self.state)?;
         let _ = self.ports.state_notify.notify();
         Ok(())
     }
@@ -425,8 +428,10 @@ where
     fn drain_torques(&mut self) {
         while let Ok(Some(sample)) = self.ports.torque.receive() {
             let a = now_ns();
-            let t = *sample;
+            // Only the valid part: the 16-joint padding never crosses the cores.
+            self.rx.copy_valid_from(&sample);
             drop(sample);
+            let t = self.rx;
             self.take(&t, a);
         }
     }
