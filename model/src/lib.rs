@@ -1,0 +1,2 @@
+pub mod rbd;
+pub mod urdf;

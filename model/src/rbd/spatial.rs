@@ -1,0 +1,354 @@
+//! Spatial algebra in Pinocchio's conventions: a motion is `[v; ω]` (linear first), a
+//! force `[f; n]`, a placement `aMb = (R, p)` maps coordinates of frame b into frame a
+//! (`x_a = R x_b + p`). Inertias are stored as `(m, h = m c, I_o)` — mass, first moment
+//! and rotational inertia about the frame origin — because that form adds and transforms
+//! without dividing by the mass (massless links are legal).
+//!
+//! Everything is fixed-size nalgebra (`Matrix3`, `Vector3`): no allocation anywhere.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+pub type Vec3 = Vector3<f64>;
+pub type Mat3 = Matrix3<f64>;
+
+/// `[x]×`, the matrix of `y ↦ x × y`.
+#[inline(always)]
+pub fn skew(x: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -x.z, x.y, x.z, 0.0, -x.x, -x.y, x.x, 0.0)
+}
+
+/// A rigid placement `aMb`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Se3 {
+    pub r: Mat3,
+    pub p: Vec3,
+}
+
+impl Se3 {
+    pub const IDENTITY: Se3 = Se3 {
+        r: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        p: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    pub fn new(r: Mat3, p: Vec3) -> Self {
+        Se3 { r, p }
+    }
+
+    /// URDF `<origin xyz rpy>`: `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner();
+        Se3 {
+            r,
+            p: Vec3::new(xyz[0], xyz[1], xyz[2]),
+        }
+    }
+
+    /// `aMb * bMc = aMc`.
+    #[inline(always)]
+    pub fn compose(&self, other: &Se3) -> Se3 {
+        Se3 {
+            r: self.r * other.r,
+            p: self.r * other.p + self.p,
+        }
+    }
+
+    #[inline(always)]
+    pub fn inverse(&self) -> Se3 {
+        let rt = self.r.transpose();
+        Se3 {
+            r: rt,
+            p: -(rt * self.p),
+        }
+    }
+
+    #[inline(always)]
+    pub fn act_point(&self, x: &Vec3) -> Vec3 {
+        self.r * x + self.p
+    }
+
+    /// Motion in frame b → frame a.
+    #[inline(always)]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let ang = self.r * m.ang;
+        Motion {
+            lin: self.r * m.lin + self.p.cross(&ang),
+            ang,
+        }
+    }
+
+    /// Motion in frame a → frame b.
+    #[inline(always)]
+    pub fn act_inv_motion(&self, m: &Motion) -> Motion {
+        let rt = self.r.transpose();
+        Motion {
+            lin: rt * (m.lin - self.p.cross(&m.ang)),
+            ang: rt * m.ang,
+        }
+    }
+
+    /// Force in frame b → frame a.
+    #[inline(always)]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let lin = self.r * f.lin;
+        Force {
+            lin,
+            ang: self.r * f.ang + self.p.cross(&lin),
+        }
+    }
+
+    /// Inertia in frame b → frame a (`I_a = X* I_b X⁻¹`).
+    #[inline(always)]
+    pub fn act_inertia(&self, i: &Inertia) -> Inertia {
+        let h = self.r * i.h;
+        let rot = self.r * i.io * self.r.transpose();
+        let px = skew(&self.p);
+        let hx = skew(&h);
+        // I_o' = R I_o Rᵀ − ([h']×[p]× + [p]×[h']×) − m [p]×²  (parallel-axis theorem
+        // written for the first moment, so m = 0 needs no special case).
+        let io = rot - (hx * px + px * hx) - i.m * (px * px);
+        Inertia {
+            m: i.m,
+            h: h + i.m * self.p,
+            io,
+        }
+    }
+}
+
+/// A spatial motion vector (twist or acceleration) `[v; ω]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion {
+    pub lin: Vec3,
+    pub ang: Vec3,
+}
+
+impl Motion {
+    pub const ZERO: Motion = Motion {
+        lin: Vec3::new(0.0, 0.0, 0.0),
+        ang: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    #[inline(always)]
+    pub fn new(lin: Vec3, ang: Vec3) -> Self {
+        Motion { lin, ang }
+    }
+
+    /// `self × m` (motion cross product).
+    #[inline(always)]
+    pub fn cross(&self, m: &Motion) -> Motion {
+        Motion {
+            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+            ang: self.ang.cross(&m.ang),
+        }
+    }
+
+    /// `self ×* f` (force cross product).
+    #[inline(always)]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            lin: self.ang.cross(&f.lin),
+            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
+        }
+    }
+
+    #[inline(always)]
+    pub fn scale(&self, s: f64) -> Motion {
+        Motion {
+            lin: self.lin * s,
+            ang: self.ang * s,
+        }
+    }
+
+    #[inline(always)]
+    pub fn add(&self, m: &Motion) -> Motion {
+        Motion {
+            lin: self.lin + m.lin,
+            ang: self.ang + m.ang,
+        }
+    }
+
+    /// `self · f` (power pairing).
+    #[inline(always)]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.lin.dot(&f.lin) + self.ang.dot(&f.ang)
+    }
+}
+
+/// A spatial force vector `[f; n]` (moment about the frame origin).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Force {
+    pub lin: Vec3,
+    pub ang: Vec3,
+}
+
+impl Force {
+    pub const ZERO: Force = Force {
+        lin: Vec3::new(0.0, 0.0, 0.0),
+        ang: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    #[inline(always)]
+    pub fn add(&self, f: &Force) -> Force {
+        Force {
+            lin: self.lin + f.lin,
+            ang: self.ang + f.ang,
+        }
+    }
+
+    #[inline(always)]
+    pub fn scale(&self, s: f64) -> Force {
+        Force {
+            lin: self.lin * s,
+            ang: self.ang * s,
+        }
+    }
+}
+
+/// A rigid-body spatial inertia `(m, h = m c, I_o)` expressed in some frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    pub m: f64,
+    pub h: Vec3,
+    /// Rotational inertia about the frame origin (symmetric).
+    pub io: Mat3,
+}
+
+impl Inertia {
+    pub const ZERO: Inertia = Inertia {
+        m: 0.0,
+        h: Vec3::new(0.0, 0.0, 0.0),
+        io: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass, centre of mass `c` and rotational inertia `ic` about the CoM, all in
+    /// the same frame.
+    pub fn from_com(m: f64, c: Vec3, ic: Mat3) -> Self {
+        let cx = skew(&c);
+        Inertia {
+            m,
+            h: m * c,
+            io: ic - m * (cx * cx),
+        }
+    }
+
+    #[inline(always)]
+    pub fn add(&self, o: &Inertia) -> Inertia {
+        Inertia {
+            m: self.m + o.m,
+            h: self.h + o.h,
+            io: self.io + o.io,
+        }
+    }
+
+    /// `I · v` (momentum).
+    #[inline(always)]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        // f = m v − h × ω,  n = I_o ω + h × v.
+        Force {
+            lin: self.m * v.lin - self.h.cross(&v.ang),
+            ang: self.io * v.ang + self.h.cross(&v.lin),
+        }
+    }
+
+    /// Centre of mass (undefined for m = 0: returns the origin).
+    pub fn com(&self) -> Vec3 {
+        if self.m > 0.0 {
+            self.h / self.m
+        } else {
+            Vec3::zeros()
+        }
+    }
+
+    /// Standard inertial parameters in Pinocchio's order
+    /// `[m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`, inertia about the frame
+    /// origin.
+    pub fn to_parameters(&self) -> [f64; 10] {
+        let i = &self.io;
+        [
+            self.m,
+            self.h.x,
+            self.h.y,
+            self.h.z,
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(1, 1)],
+            i[(0, 2)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]
+    }
+
+    /// The 6×6 matrix `[[m I, −[h]×], [[h]×, I_o]]` (for the articulated-body algorithm).
+    pub fn matrix(&self) -> Mat6 {
+        let hx = skew(&self.h);
+        Mat6 {
+            a: Mat3::identity() * self.m,
+            b: -hx,
+            c: self.io,
+        }
+    }
+}
+
+/// A symmetric 6×6 spatial matrix in 3×3 blocks `[[a, b], [bᵀ, c]]`, acting on
+/// `[v; ω]` to give `[f; n]` (articulated inertias).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mat6 {
+    pub a: Mat3,
+    pub b: Mat3,
+    pub c: Mat3,
+}
+
+impl Mat6 {
+    pub const ZERO: Mat6 = Mat6 {
+        a: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        b: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        c: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    #[inline(always)]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            lin: self.a * v.lin + self.b * v.ang,
+            ang: self.b.tr_mul(&v.lin) + self.c * v.ang,
+        }
+    }
+
+    /// `self − u uᵀ / d` for a force-like 6-vector `u`.
+    #[inline(always)]
+    pub fn sub_rank1(&self, u: &Force, inv_d: f64) -> Mat6 {
+        let ul = u.lin * inv_d;
+        let ua = u.ang * inv_d;
+        Mat6 {
+            a: self.a - ul * u.lin.transpose(),
+            b: self.b - ul * u.ang.transpose(),
+            c: self.c - ua * u.ang.transpose(),
+        }
+    }
+
+    #[inline(always)]
+    pub fn add(&self, o: &Mat6) -> Mat6 {
+        Mat6 {
+            a: self.a + o.a,
+            b: self.b + o.b,
+            c: self.c + o.c,
+        }
+    }
+
+    /// `X* M X⁻¹` for the placement `aMb` (M expressed in b → in a).
+    #[inline(always)]
+    pub fn act(&self, x: &Se3) -> Mat6 {
+        let r = &x.r;
+        let rt = r.transpose();
+        let a = r * self.a * rt;
+        let b = r * self.b * rt;
+        let c = r * self.c * rt;
+        let p = skew(&x.p);
+        // With T = [[1, 0], [P, 1]] (P = [p]×):  T [[a, b], [bᵀ, c]] Tᵀ.
+        let pa = p * a;
+        let bp = b - a * p;
+        Mat6 {
+            a,
+            b: bp,
+            c: c + p * b - b.transpose() * p - pa * p,
+        }
+    }
+}
