@@ -1,1 +1,99 @@
-fn main() {}
+//! Criterion benchmarks of the generic algorithms: the Panda (tip panda_hand_tcp,
+//! fingers locked) for FK + J, RNEA, CRBA, ABA and the regressor, and the seed robots
+//! as URDF (`models/planar4-table-2.1.urdf`, `models/quanser4-qarm.urdf`) for the
+//! comparison with their closed forms (`cargo bench -p shared --bench models`).
+//!
+//! `cargo bench -p hilo-model --bench rbd -- --warm-up-time 1 --measurement-time 3`
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use hilo_model::rbd::{self, Data, Model};
+use hilo_model::urdf;
+
+fn load(file: &str, tip: &str) -> Model {
+    let path = format!("{}/../models/{file}", env!("CARGO_MANIFEST_DIR"));
+    urdf::load_file(&path, Some(tip)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// 64 fixed pseudo-random states, cycled, so branch predictors see varied input.
+fn states(n: usize) -> Vec<[Vec<f64>; 3]> {
+    let mut x = 0x243f6a8885a308d3_u64;
+    let mut r = move |s: f64| {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        s * ((x >> 11) as f64 / (1u64 << 52) as f64 - 1.0)
+    };
+    (0..64)
+        .map(|_| {
+            [
+                (0..n).map(|_| r(3.0)).collect(),
+                (0..n).map(|_| r(2.0)).collect(),
+                (0..n).map(|_| r(2.0)).collect(),
+            ]
+        })
+        .collect()
+}
+
+fn bench_robot(c: &mut Criterion, label: &str, model: &Model, with_regressor: bool) {
+    let mut data = Data::new(model);
+    let st = states(model.nv());
+    let mut g = c.benchmark_group(label);
+    let mut i = 0;
+    let mut next = || {
+        i = (i + 1) % st.len();
+        &st[i]
+    };
+    g.bench_function("fk_jacobian", |b| {
+        b.iter(|| {
+            let [q, _, _] = next();
+            rbd::tip_jacobian(model, &mut data, black_box(q));
+            black_box(data.j[(0, 0)])
+        })
+    });
+    g.bench_function("rnea", |b| {
+        b.iter(|| {
+            let [q, v, a] = next();
+            black_box(rbd::rnea(model, &mut data, black_box(q), v, a)[0])
+        })
+    });
+    g.bench_function("crba", |b| {
+        b.iter(|| {
+            let [q, _, _] = next();
+            rbd::crba(model, &mut data, black_box(q));
+            black_box(data.m[(0, 0)])
+        })
+    });
+    g.bench_function("aba", |b| {
+        b.iter(|| {
+            let [q, v, a] = next();
+            black_box(rbd::aba(model, &mut data, black_box(q), v, a)[0])
+        })
+    });
+    g.bench_function("gravity", |b| {
+        b.iter(|| {
+            let [q, _, _] = next();
+            black_box(rbd::generalized_gravity(model, &mut data, black_box(q))[0])
+        })
+    });
+    if with_regressor {
+        g.bench_function("regressor", |b| {
+            b.iter(|| {
+                let [q, v, a] = next();
+                rbd::regressor(model, &mut data, black_box(q), v, v, a);
+                black_box(data.y[(0, 0)])
+            })
+        });
+    }
+    g.finish();
+}
+
+fn benches(c: &mut Criterion) {
+    bench_robot(c, "panda", &load("panda.urdf", "panda_hand_tcp"), true);
+    bench_robot(c, "planar4-urdf", &load("planar4-table-2.1.urdf", "tip"), true);
+    bench_robot(c, "quanser4-urdf", &load("quanser4-qarm.urdf", "payload"), true);
+}
+
+criterion_group!(rbd_benches, benches);
+criterion_main!(rbd_benches);

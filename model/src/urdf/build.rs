@@ -167,10 +167,13 @@ pub(crate) fn build(file: &str, raw: RawRobot, tip: Option<&str>) -> Result<Mode
             }
         }
     }
+    // Links of the chain behind the first moving joint (the ones whose mass matters).
+    let mut moves = false;
     for &j in &path {
+        moves |= is_moving(&raw.joints[j].kind);
         let c = link_index[raw.joints[j].child.as_str()];
         let l = &raw.links[c];
-        if l.inertial.is_none() && !children[c].is_empty() {
+        if moves && l.inertial.is_none() && !children[c].is_empty() {
             return Err(UrdfError::MissingInertial {
                 file: f(),
                 element: l.element.clone(),

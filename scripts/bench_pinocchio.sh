@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Builds scripts/bench_pinocchio.cpp against the headers and libraries of the `pin`
+# wheel (pip install pin cmeel-eigen cmeel-urdfdom-headers) and runs it on the Panda (tip panda_hand_tcp,
+# fingers locked), printing JSON medians (ns per call). Run it right after
+#   cargo bench -p hilo-model --bench rbd -- --warm-up-time 1 --measurement-time 3
+# to compare the two on the same machine state (docs/performance.md). No -march=native:
+# the Rust side is built for the default x86-64 target too.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+prefix="$(python3 -c 'import site; print(site.getsitepackages()[0])')/cmeel.prefix"
+[ -d "$prefix/include/pinocchio" ] || { echo "bench_pinocchio.sh: no Pinocchio headers under $prefix (pip install pin cmeel-eigen cmeel-urdfdom-headers)" >&2; exit 2; }
+[ -d "$prefix/include/eigen3" ] || { echo "bench_pinocchio.sh: no Eigen headers under $prefix (pip install cmeel-eigen)" >&2; exit 2; }
+out="${TMPDIR:-/tmp}/hilo-bench-pinocchio"
+if [ ! -x "$out" ] || [ "$here/bench_pinocchio.cpp" -nt "$out" ]; then
+  g++ -O3 -DNDEBUG -std=c++17 -DPINOCCHIO_URDFDOM_TYPEDEF_SHARED_PTR \
+    -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
+    -DPINOCCHIO_WITH_URDFDOM -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3 -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0 \
+    -I"$prefix/include" -I"$prefix/include/eigen3" -I"$prefix/include/urdfdom_headers" -I"$prefix/include/urdfdom" \
+    "$here/bench_pinocchio.cpp" -o "$out" \
+    -L"$prefix/lib" -Wl,-rpath,"$prefix/lib" -lpinocchio_default -lpinocchio_parsers -lurdfdom_model -lboost_filesystem
+fi
+"$out" "$here/../models/panda.urdf" panda_hand_tcp panda_finger_joint1 panda_finger_joint2
