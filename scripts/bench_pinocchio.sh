@@ -13,7 +13,7 @@ prefix="$(python3 -c 'import site; print(site.getsitepackages()[0])')/cmeel.pref
 out="${TMPDIR:-/tmp}/hilo-bench-pinocchio"
 if [ ! -x "$out" ] || [ "$here/bench_pinocchio.cpp" -nt "$out" ]; then
   g++ -O3 -DNDEBUG -std=c++17 -DPINOCCHIO_URDFDOM_TYPEDEF_SHARED_PTR \
-    -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
+    -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -DBOOST_FUSION_DONT_USE_PREPROCESSED_FILES \
     -DPINOCCHIO_WITH_URDFDOM -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3 -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0 \
     -I"$prefix/include" -I"$prefix/include/eigen3" -I"$prefix/include/urdfdom_headers" -I"$prefix/include/urdfdom" \
     "$here/bench_pinocchio.cpp" -o "$out" \

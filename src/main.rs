@@ -6,6 +6,7 @@ mod bench;
 mod clean;
 mod hil_test;
 mod launcher;
+mod model_cmd;
 mod soak;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +41,8 @@ enum Command {
     Soak(soak::SoakArgs),
     /// Latency benchmark: same-run baselines, the loop matrix, Markdown + JSON + HdrHistogram logs.
     Bench(bench::BenchArgs),
+    /// Robot model tools: `hilo model urdf --robot planar4|quanser4 --params P [--out F]`.
+    Model(model_cmd::ModelArgs),
     /// One side of a `hilo bench` baseline (started by `hilo bench`).
     #[command(hide = true)]
     BenchPeer(bench::baselines::PeerArgs),
@@ -90,6 +93,7 @@ fn main() {
         Some(Command::Test(a)) => hil_test::run(&a),
         Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Bench(a)) => bench::run(&a),
+        Some(Command::Model(a)) => model_cmd::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),
         Some(Command::Plant { .. })
         | Some(Command::Controller { .. })

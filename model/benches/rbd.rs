@@ -91,8 +91,18 @@ fn bench_robot(c: &mut Criterion, label: &str, model: &Model, with_regressor: bo
 
 fn benches(c: &mut Criterion) {
     bench_robot(c, "panda", &load("panda.urdf", "panda_hand_tcp"), true);
-    bench_robot(c, "planar4-urdf", &load("planar4-table-2.1.urdf", "tip"), true);
-    bench_robot(c, "quanser4-urdf", &load("quanser4-qarm.urdf", "payload"), true);
+    bench_robot(
+        c,
+        "planar4-urdf",
+        &load("planar4-table-2.1.urdf", "tip"),
+        true,
+    );
+    bench_robot(
+        c,
+        "quanser4-urdf",
+        &load("quanser4-qarm.urdf", "payload"),
+        true,
+    );
 }
 
 criterion_group!(rbd_benches, benches);

@@ -63,7 +63,10 @@ fn chain_link_without_inertial_that_carries_others() {
     let text = arm("revolute", "").replacen(&link("l1"), r#"<link name="l1"/>"#, 1);
     let (e, msg) = err(&text, None);
     assert!(matches!(e, UrdfError::MissingInertial { .. }), "{msg}");
-    assert!(msg.contains("link `l1`") && msg.contains("no <inertial>"), "{msg}");
+    assert!(
+        msg.contains("link `l1`") && msg.contains("no <inertial>"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -75,7 +78,10 @@ fn massless_last_link() {
     );
     let (e, msg) = err(&text, None);
     assert!(matches!(e, UrdfError::Massless { .. }), "{msg}");
-    assert!(msg.contains("joint `j2`") && msg.contains("zero mass"), "{msg}");
+    assert!(
+        msg.contains("joint `j2`") && msg.contains("zero mass"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -83,7 +89,10 @@ fn non_positive_definite_inertia() {
     let text = arm("revolute", "").replacen(&link("l2"), &link_ixx("l2", "-0.01"), 1);
     let (e, msg) = err(&text, None);
     assert!(matches!(e, UrdfError::InertiaNotPositive { .. }), "{msg}");
-    assert!(msg.contains("link `l2`") && msg.contains("not positive semi-definite"), "{msg}");
+    assert!(
+        msg.contains("link `l2`") && msg.contains("not positive semi-definite"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -91,7 +100,10 @@ fn unknown_joint_types_on_the_chain() {
     for kind in ["planar", "floating", "spherical", "hinge"] {
         let (e, msg) = err(&arm(kind, ""), None);
         assert!(matches!(e, UrdfError::UnsupportedJoint { .. }), "{msg}");
-        assert!(msg.contains("joint `j2`") && msg.contains(&format!("`{kind}`")), "{msg}");
+        assert!(
+            msg.contains("joint `j2`") && msg.contains(&format!("`{kind}`")),
+            "{msg}"
+        );
     }
 }
 
@@ -113,7 +125,11 @@ fn tip_that_does_not_exist() {
 fn several_leaves_need_a_tip() {
     let text = arm("revolute", "").replace(
         "</robot>",
-        &format!("{}{}</robot>", link("l3"), joint("j3", "revolute", "l1", "l3", "")),
+        &format!(
+            "{}{}</robot>",
+            link("l3"),
+            joint("j3", "revolute", "l1", "l3", "")
+        ),
     );
     let (e, msg) = err(&text, None);
     assert!(matches!(e, UrdfError::SeveralLeaves { .. }), "{msg}");
@@ -121,7 +137,10 @@ fn several_leaves_need_a_tip() {
     // With a tip the other branch is locked and merged: still 2 joints.
     let m = urdf::from_str(&text, FILE, Some("l3")).unwrap();
     assert_eq!(m.joint_names(), ["j1", "j3"]);
-    assert!((m.joints[0].inertia.m - 2.0).abs() < 1e-15, "l2 merged into l1");
+    assert!(
+        (m.joints[0].inertia.m - 2.0).abs() < 1e-15,
+        "l2 merged into l1"
+    );
 }
 
 #[test]
@@ -129,11 +148,20 @@ fn chain_longer_than_sixteen() {
     let mut body = String::from("<robot name=\"long\"><link name=\"l0\"/>");
     for i in 1..=17 {
         body += &link(&format!("l{i}"));
-        body += &joint(&format!("j{i}"), "revolute", &format!("l{}", i - 1), &format!("l{i}"), "");
+        body += &joint(
+            &format!("j{i}"),
+            "revolute",
+            &format!("l{}", i - 1),
+            &format!("l{i}"),
+            "",
+        );
     }
     body += "</robot>";
     let (e, msg) = err(&body, None);
-    assert!(matches!(e, UrdfError::TooLong { n: 17, max: 16, .. }), "{msg}");
+    assert!(
+        matches!(e, UrdfError::TooLong { n: 17, max: 16, .. }),
+        "{msg}"
+    );
     assert!(msg.contains("17 moving joints"), "{msg}");
 }
 
@@ -145,16 +173,25 @@ fn missing_physical_numbers_are_errors_not_defaults() {
         2,
     );
     let (_, msg) = err(&no_limit, None);
-    assert!(msg.contains("joint `j1`") && msg.contains("needs <limit>"), "{msg}");
+    assert!(
+        msg.contains("joint `j1`") && msg.contains("needs <limit>"),
+        "{msg}"
+    );
     let no_lower = arm("prismatic", "").replace(r#"lower="-1" "#, "");
     let (_, msg) = err(&no_lower, None);
     assert!(msg.contains("missing attribute `lower`"), "{msg}");
     let no_mass = arm("revolute", "").replacen(r#"<mass value="1"/>"#, "<mass/>", 1);
     let (_, msg) = err(&no_mass, None);
-    assert!(msg.contains("<mass>") && msg.contains("missing attribute `value`"), "{msg}");
+    assert!(
+        msg.contains("<mass>") && msg.contains("missing attribute `value`"),
+        "{msg}"
+    );
     let bad_number = arm("revolute", "").replacen(r#"izz="0.01""#, r#"izz="heavy""#, 1);
     let (_, msg) = err(&bad_number, None);
-    assert!(msg.contains("<inertia>") && msg.contains("`heavy` is not a number"), "{msg}");
+    assert!(
+        msg.contains("<inertia>") && msg.contains("`heavy` is not a number"),
+        "{msg}"
+    );
     // A continuous joint needs no <limit>: no position limit, no velocity/effort limit.
     let cont = arm("continuous", "").replacen(
         r#"<limit lower="-1" upper="1" effort="10" velocity="2"/></joint>"#,
@@ -163,12 +200,18 @@ fn missing_physical_numbers_are_errors_not_defaults() {
     );
     let text = cont.replacen(r#"type="revolute""#, r#"type="continuous""#, 1);
     let m = urdf::from_str(&text, FILE, None).unwrap();
-    assert!(m.joints.iter().all(|j| j.continuous && j.limits.upper == f64::INFINITY));
+    assert!(m
+        .joints
+        .iter()
+        .all(|j| j.continuous && j.limits.upper == f64::INFINITY));
 }
 
 #[test]
 fn unreadable_file() {
     let e = urdf::load_file("/nonexistent/robot.urdf", None).unwrap_err();
     let msg = e.to_string();
-    assert!(msg.starts_with("/nonexistent/robot.urdf: cannot read"), "{msg}");
+    assert!(
+        msg.starts_with("/nonexistent/robot.urdf: cannot read"),
+        "{msg}"
+    );
 }

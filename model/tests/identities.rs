@@ -89,7 +89,10 @@ fn mdot_minus_two_c_is_skew_and_c_is_christoffel() {
             let cxy = rbd::coriolis_times(&model, &mut data, &q, &x, &y).to_vec();
             let cyx = rbd::coriolis_times(&model, &mut data, &q, &y, &x).to_vec();
             for k in 0..n {
-                assert!((cxy[k] - cyx[k]).abs() < 1e-12 * (1.0 + cxy[k].abs()), "{name}: C not symmetric in its slots");
+                assert!(
+                    (cxy[k] - cyx[k]).abs() < 1e-12 * (1.0 + cxy[k].abs()),
+                    "{name}: C not symmetric in its slots"
+                );
             }
         }
     }
@@ -111,7 +114,11 @@ fn gravity_is_the_gradient_of_the_potential() {
                 let vp = rbd::potential_energy(&model, &mut data, &axpy(&q, h, &e));
                 let vm = rbd::potential_energy(&model, &mut data, &axpy(&q, -h, &e));
                 let fd = (vp - vm) / (2.0 * h);
-                assert!((fd - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()), "{name}: G[{k}] {} vs ∂V/∂q {fd}", g[k]);
+                assert!(
+                    (fd - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()),
+                    "{name}: G[{k}] {} vs ∂V/∂q {fd}",
+                    g[k]
+                );
             }
         }
     }
@@ -142,7 +149,11 @@ fn jacobian_is_the_derivative_of_forward_kinematics() {
                 let om = [w[(2, 1)], w[(0, 2)], w[(1, 0)]];
                 for r in 0..3 {
                     assert!((dp[r] - j[(r, k)]).abs() < 1e-7, "{name}: J[{r},{k}]");
-                    assert!((om[r] - j[(r + 3, k)]).abs() < 1e-7, "{name}: J[{},{k}]", r + 3);
+                    assert!(
+                        (om[r] - j[(r + 3, k)]).abs() < 1e-7,
+                        "{name}: J[{},{k}]",
+                        r + 3
+                    );
                 }
             }
             // J̇ q̇ = d/dt (J) q̇ along q̇, by central differences.
@@ -151,8 +162,14 @@ fn jacobian_is_the_derivative_of_forward_kinematics() {
             rbd::tip_jacobian(&model, &mut data, &axpy(&q, -h, &qd));
             let jm = data.j;
             for r in 0..6 {
-                let fd: f64 = (0..n).map(|k| (jp[(r, k)] - jm[(r, k)]) / (2.0 * h) * qd[k]).sum();
-                assert!((fd - djdq[r]).abs() < 1e-6, "{name}: J̇q̇[{r}] {} vs {fd}", djdq[r]);
+                let fd: f64 = (0..n)
+                    .map(|k| (jp[(r, k)] - jm[(r, k)]) / (2.0 * h) * qd[k])
+                    .sum();
+                assert!(
+                    (fd - djdq[r]).abs() < 1e-6,
+                    "{name}: J̇q̇[{r}] {} vs {fd}",
+                    djdq[r]
+                );
             }
         }
     }
@@ -169,7 +186,10 @@ fn aba_inverts_rnea_and_crba() {
             let tau = rbd::rnea(&model, &mut data, &q, &qd, &qdd).to_vec();
             let back = rbd::aba(&model, &mut data, &q, &qd, &tau).to_vec();
             for k in 0..n {
-                assert!((back[k] - qdd[k]).abs() < 1e-9, "{name}: ABA(RNEA) ≠ id at {k}");
+                assert!(
+                    (back[k] - qdd[k]).abs() < 1e-9,
+                    "{name}: ABA(RNEA) ≠ id at {k}"
+                );
             }
         }
     }
@@ -210,7 +230,9 @@ fn energy_drift(model: &Model, q0: &[f64], qd0: &[f64], dt: f64, steps: usize) -
 fn start(model: &Model) -> (Vec<f64>, Vec<f64>) {
     let n = model.nv();
     let q: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
-    let qd: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.5 } else { -0.4 }).collect();
+    let qd: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 0.5 } else { -0.4 })
+        .collect();
     (q, qd)
 }
 

@@ -25,10 +25,7 @@ fn check(what: &str, got: &[f64], want: &[f64], worst: &mut f64) {
     for (k, (g, w)) in got.iter().zip(want).enumerate() {
         let d = (g - w).abs();
         let e = (d / w.abs().max(1.0)).max(if norm > 0.0 { d / norm } else { d });
-        assert!(
-            e <= TOL,
-            "{what}[{k}]: got {g}, want {w} (error {e:.2e})"
-        );
+        assert!(e <= TOL, "{what}[{k}]: got {g}, want {w} (error {e:.2e})");
         *worst = worst.max(e);
     }
 }
@@ -57,13 +54,22 @@ fn panda_and_ur5_match_pinocchio() {
             .collect();
         assert_eq!(model.joint_names(), names, "{name}: chain joints");
         // The merged inertial parameters (the locking rule) equal Pinocchio's.
-        check(&format!("{name} theta"), &model.parameters(), &floats(robot, "theta"), &mut worst);
+        check(
+            &format!("{name} theta"),
+            &model.parameters(),
+            &floats(robot, "theta"),
+            &mut worst,
+        );
         let lim = |f: fn(&rbd::JointLimits) -> f64| -> Vec<f64> {
             model.joints.iter().map(|j| f(&j.limits)).collect()
         };
         assert_eq!(lim(|l| l.lower), floats(robot, "lower"), "{name}: lower");
         assert_eq!(lim(|l| l.upper), floats(robot, "upper"), "{name}: upper");
-        assert_eq!(lim(|l| l.velocity), floats(robot, "velocity"), "{name}: velocity");
+        assert_eq!(
+            lim(|l| l.velocity),
+            floats(robot, "velocity"),
+            "{name}: velocity"
+        );
         assert_eq!(lim(|l| l.effort), floats(robot, "effort"), "{name}: effort");
         for (s, st) in robot["states"].as_array().unwrap().iter().enumerate() {
             let w = |what: &str| format!("{name}/{s}/{what}");
@@ -104,12 +110,22 @@ fn panda_and_ur5_match_pinocchio() {
             check(&w("ddq"), &ddq, &floats(st, "ddq"), &mut worst);
 
             rbd::jacobian_time_variation(&model, &mut data, &q, &qd);
-            check(&w("x_tip"), data.o_m_tip.p.as_slice(), &floats(st, "x_tip"), &mut worst);
+            check(
+                &w("x_tip"),
+                data.o_m_tip.p.as_slice(),
+                &floats(st, "x_tip"),
+                &mut worst,
+            );
             let r: Vec<f64> = (0..9).map(|k| data.o_m_tip.r[(k / 3, k % 3)]).collect();
             check(&w("R_tip"), &r, &floats(st, "R_tip"), &mut worst);
             let j: Vec<f64> = (0..6 * n).map(|k| data.j[(k / n, k % n)]).collect();
             check(&w("J"), &j, &floats(st, "J"), &mut worst);
-            check(&w("djdq"), data.dj_dq.as_slice(), &floats(st, "djdq"), &mut worst);
+            check(
+                &w("djdq"),
+                data.dj_dq.as_slice(),
+                &floats(st, "djdq"),
+                &mut worst,
+            );
 
             // Y(q, q̇, q̇, q̈) equals Pinocchio's joint torque regressor entry by entry
             // (same parameters, same frames), and Y Θ with v ≠ q̇ equals M a + C v + G.
@@ -123,12 +139,27 @@ fn panda_and_ur5_match_pinocchio() {
             let ytheta: Vec<f64> = (0..n)
                 .map(|i| (0..10 * n).map(|k| data.y[(i, k)] * theta[k]).sum())
                 .collect();
-            check(&w("Y(v,a) theta"), &ytheta, &floats(st, "y_theta"), &mut worst);
+            check(
+                &w("Y(v,a) theta"),
+                &ytheta,
+                &floats(st, "y_theta"),
+                &mut worst,
+            );
 
             let ke = rbd::kinetic_energy(&model, &mut data, &q, &qd);
             let pe = rbd::potential_energy(&model, &mut data, &q);
-            check(&w("kinetic"), &[ke], &[st["kinetic"].as_f64().unwrap()], &mut worst);
-            check(&w("potential"), &[pe], &[st["potential"].as_f64().unwrap()], &mut worst);
+            check(
+                &w("kinetic"),
+                &[ke],
+                &[st["kinetic"].as_f64().unwrap()],
+                &mut worst,
+            );
+            check(
+                &w("potential"),
+                &[pe],
+                &[st["potential"].as_f64().unwrap()],
+                &mut worst,
+            );
         }
         println!("{name}: worst error {worst:.2e} over all quantities");
     }

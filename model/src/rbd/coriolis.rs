@@ -23,6 +23,9 @@ use super::spatial::{Motion, Vec3};
 /// Forward pass of the reference-velocity recursion: `data.li_m_i`, `data.v` (= J q̇),
 /// `data.w` (= J v) and `data.a` (= ᾱ), for placements already in `data.li_m_i` when
 /// `transforms_ready`.
+// The algorithm's signature: model, data, the four joint vectors, gravity, and whether
+// the placements are already computed (the Coriolis matrix reuses them per column).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn reference_forward(
     model: &Model,
     data: &mut Data,
@@ -101,7 +104,16 @@ pub fn coriolis_times<'d>(
     v: &[f64],
 ) -> &'d [f64] {
     let zero = [0.0; MAX_DOF];
-    reference_forward(model, data, q, qd, v, &zero[..model.nv()], Vec3::zeros(), false);
+    reference_forward(
+        model,
+        data,
+        q,
+        qd,
+        v,
+        &zero[..model.nv()],
+        Vec3::zeros(),
+        false,
+    );
     reference_backward(model, data);
     &data.tau.as_slice()[..model.nv()]
 }
@@ -113,7 +125,16 @@ pub fn coriolis_matrix(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
     let mut e = [0.0; MAX_DOF];
     for j in 0..n {
         e[j] = 1.0;
-        reference_forward(model, data, q, qd, &e[..n], &zero[..n], Vec3::zeros(), j > 0);
+        reference_forward(
+            model,
+            data,
+            q,
+            qd,
+            &e[..n],
+            &zero[..n],
+            Vec3::zeros(),
+            j > 0,
+        );
         reference_backward(model, data);
         for i in 0..n {
             data.c[(i, j)] = data.tau[i];

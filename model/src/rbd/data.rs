@@ -92,5 +92,4 @@ impl Data {
             phi: [[Force::ZERO; 10]; MAX_DOF],
         }
     }
-
 }

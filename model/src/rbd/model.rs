@@ -2,7 +2,7 @@
 //! inertia of every rigidly attached link already merged into the body it moves with.
 //! Built once (by [`crate::urdf`] or by hand), never mutated by an algorithm.
 
-use super::spatial::{Inertia, Motion, Se3, Vec3};
+use super::spatial::{Inertia, Mat3, Motion, Se3, Vec3};
 
 /// Most joints a chain may have: the message limit of the loop, and the capacity of
 /// every fixed-size array in [`super::Data`].
@@ -47,6 +47,8 @@ pub struct Joint {
     /// rigidly attached to it merged in.
     pub inertia: Inertia,
     pub limits: JointLimits,
+    /// Precomputed by [`Joint::new`] for [`Joint::transform`].
+    rot: [Mat3; 3],
 }
 
 impl Joint {
@@ -65,30 +67,55 @@ impl Joint {
     pub fn transform(&self, q: f64) -> Se3 {
         match self.kind {
             JointKind::Revolute => {
-                // Rodrigues: R = I + sin q [a]× + (1 − cos q) [a]×².
+                // Rodrigues, premultiplied by the placement's rotation at build time:
+                // R₀ (c 1 + s [a]× + (1 − c) a aᵀ) = K₀ + c K_c + s K_s.
                 let (s, c) = q.sin_cos();
-                let a = &self.axis;
-                let t = 1.0 - c;
-                let r = nalgebra::Matrix3::new(
-                    c + t * a.x * a.x,
-                    t * a.x * a.y - s * a.z,
-                    t * a.x * a.z + s * a.y,
-                    t * a.x * a.y + s * a.z,
-                    c + t * a.y * a.y,
-                    t * a.y * a.z - s * a.x,
-                    t * a.x * a.z - s * a.y,
-                    t * a.y * a.z + s * a.x,
-                    c + t * a.z * a.z,
-                );
+                let k = &self.rot;
                 Se3 {
-                    r: self.placement.r * r,
+                    r: k[0] + k[1] * c + k[2] * s,
                     p: self.placement.p,
                 }
             }
             JointKind::Prismatic => Se3 {
                 r: self.placement.r,
-                p: self.placement.p + self.placement.r * (self.axis * q),
+                p: self.placement.p + self.rot[0].column(0) * q,
             },
+        }
+    }
+
+    /// A joint; precomputes the rotation terms of [`Self::transform`].
+    pub fn new(
+        name: String,
+        kind: JointKind,
+        continuous: bool,
+        placement: Se3,
+        axis: Vec3,
+        inertia: Inertia,
+        limits: JointLimits,
+    ) -> Self {
+        let r0 = placement.r;
+        let a = axis;
+        let rot = match kind {
+            JointKind::Revolute => {
+                let aat = r0 * (a * a.transpose());
+                [aat, r0 - aat, r0 * super::spatial::skew(&a)]
+            }
+            // Column 0 holds R₀ a, the translation direction.
+            JointKind::Prismatic => [
+                Mat3::from_columns(&[r0 * a, Vec3::zeros(), Vec3::zeros()]),
+                Mat3::zeros(),
+                Mat3::zeros(),
+            ],
+        };
+        Joint {
+            name,
+            kind,
+            continuous,
+            placement,
+            axis,
+            inertia,
+            limits,
+            rot,
         }
     }
 }

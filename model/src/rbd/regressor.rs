@@ -54,7 +54,10 @@ pub fn regressor(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], v: &[f64
         let av = a_columns(&vi);
         let aw = a_columns(&wi);
         for k in 0..10 {
-            let gyro = vi.cross_force(&aw[k]).add(&wi.cross_force(&av[k])).scale(0.5);
+            let gyro = vi
+                .cross_force(&aw[k])
+                .add(&wi.cross_force(&av[k]))
+                .scale(0.5);
             data.phi[i][k] = base[k].add(&gyro);
         }
     }

@@ -79,10 +79,9 @@ impl Se3 {
     /// Motion in frame a → frame b.
     #[inline(always)]
     pub fn act_inv_motion(&self, m: &Motion) -> Motion {
-        let rt = self.r.transpose();
         Motion {
-            lin: rt * (m.lin - self.p.cross(&m.ang)),
-            ang: rt * m.ang,
+            lin: self.r.tr_mul(&(m.lin - self.p.cross(&m.ang))),
+            ang: self.r.tr_mul(&m.ang),
         }
     }
 

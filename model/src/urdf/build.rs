@@ -41,10 +41,16 @@ pub(crate) fn build(file: &str, raw: RawRobot, tip: Option<&str>) -> Result<Mode
             return Err(invalid(&joint.element, "duplicate joint name".into()));
         }
         let p = *link_index.get(joint.parent.as_str()).ok_or_else(|| {
-            invalid(&joint.element, format!("parent link `{}` does not exist", joint.parent))
+            invalid(
+                &joint.element,
+                format!("parent link `{}` does not exist", joint.parent),
+            )
         })?;
         let c = *link_index.get(joint.child.as_str()).ok_or_else(|| {
-            invalid(&joint.element, format!("child link `{}` does not exist", joint.child))
+            invalid(
+                &joint.element,
+                format!("child link `{}` does not exist", joint.child),
+            )
         })?;
         if let Some(other) = parent_joint[c] {
             return Err(invalid(
@@ -63,12 +69,20 @@ pub(crate) fn build(file: &str, raw: RawRobot, tip: Option<&str>) -> Result<Mode
         .collect();
     let root = match roots.as_slice() {
         [r] => *r,
-        [] => return Err(invalid("<robot>", "no root link (the joints form a cycle)".into())),
+        [] => {
+            return Err(invalid(
+                "<robot>",
+                "no root link (the joints form a cycle)".into(),
+            ))
+        }
         _ => {
             let names: Vec<&str> = roots.iter().map(|&r| raw.links[r].name.as_str()).collect();
             return Err(invalid(
                 "<robot>",
-                format!("several root links ({}): the links must form one tree", names.join(", ")),
+                format!(
+                    "several root links ({}): the links must form one tree",
+                    names.join(", ")
+                ),
             ));
         }
     };
@@ -104,7 +118,10 @@ pub(crate) fn build(file: &str, raw: RawRobot, tip: Option<&str>) -> Result<Mode
         }
     }
     if link != root {
-        return Err(invalid("<robot>", "the tip is not connected to the root".into()));
+        return Err(invalid(
+            "<robot>",
+            "the tip is not connected to the root".into(),
+        ));
     }
     path.reverse();
     let mut on_path = vec![false; raw.joints.len()];
@@ -232,19 +249,19 @@ pub(crate) fn build(file: &str, raw: RawRobot, tip: Option<&str>) -> Result<Mode
     let mut joints = Vec::with_capacity(n);
     for (k, &j) in moving.iter().enumerate() {
         let joint = &raw.joints[j];
-        joints.push(Joint {
-            name: joint.name.clone(),
-            kind: if joint.kind == "prismatic" {
+        joints.push(Joint::new(
+            joint.name.clone(),
+            if joint.kind == "prismatic" {
                 JointKind::Prismatic
             } else {
                 JointKind::Revolute
             },
-            continuous: joint.kind == "continuous",
-            placement: placement[k],
-            axis: joint.axis,
-            inertia: inertia[k],
-            limits: limits(file, joint)?,
-        });
+            joint.kind == "continuous",
+            placement[k],
+            joint.axis,
+            inertia[k],
+            limits(file, joint)?,
+        ));
     }
     let model = Model {
         name: raw.name.clone(),

@@ -26,7 +26,9 @@ pub enum UrdfError {
     },
     #[error("{file}: {element}: mimic joints are not supported on the chain (lock it by choosing a tip whose chain does not contain it)")]
     Mimic { file: String, element: String },
-    #[error("{file}: {element}: inertia is not positive semi-definite (principal moments {moments})")]
+    #[error(
+        "{file}: {element}: inertia is not positive semi-definite (principal moments {moments})"
+    )]
     InertiaNotPositive {
         file: String,
         element: String,

@@ -147,7 +147,10 @@ impl Parser<'_, '_> {
 
     fn number(&self, node: Node, attr: &str, text: &str) -> Result<f64, UrdfError> {
         let x: f64 = text.trim().parse().map_err(|_| {
-            self.invalid(node, format!("attribute `{attr}`: `{text}` is not a number"))
+            self.invalid(
+                node,
+                format!("attribute `{attr}`: `{text}` is not a number"),
+            )
         })?;
         if !x.is_finite() {
             return Err(self.invalid(node, format!("attribute `{attr}`: `{text}` is not finite")));
@@ -236,9 +239,9 @@ impl Parser<'_, '_> {
             };
             let shape = match shape_node.tag_name().name() {
                 "box" => {
-                    let t = shape_node
-                        .attribute("size")
-                        .ok_or_else(|| self.invalid(shape_node, "missing attribute `size`".into()))?;
+                    let t = shape_node.attribute("size").ok_or_else(|| {
+                        self.invalid(shape_node, "missing attribute `size`".into())
+                    })?;
                     Shape::Box {
                         size: self.triple(shape_node, "size", t)?,
                     }

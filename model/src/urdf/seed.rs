@@ -64,7 +64,16 @@ fn link(out: &mut String, name: &str, mass: f64, com: [f64; 3], diag: [f64; 3]) 
     );
 }
 
-fn joint(out: &mut String, name: &str, kind: &str, parent: &str, child: &str, xyz: [f64; 3], rpy: &str, axis: &str) {
+fn joint(
+    out: &mut String,
+    name: &str,
+    kind: &str,
+    parent: &str,
+    child: &str,
+    xyz: [f64; 3],
+    rpy: &str,
+    axis: &str,
+) {
     let _ = writeln!(
         out,
         "  <joint name=\"{name}\" type=\"{kind}\">\n    <parent link=\"{parent}\"/>\n    <child link=\"{child}\"/>\n    \
@@ -88,16 +97,53 @@ pub fn planar4_urdf(p: &Planar4Urdf, name: &str) -> String {
          gravity -z of the root is the seed's -y. -->\n<robot name=\"planar4-{name}\">\n  <link name=\"world\"/>\n  \
          <link name=\"base\"/>\n"
     );
-    joint(&mut out, "world_to_base", "fixed", "world", "base", [0.0; 3], "1.5707963267948966 0 0", "");
+    joint(
+        &mut out,
+        "world_to_base",
+        "fixed",
+        "world",
+        "base",
+        [0.0; 3],
+        "1.5707963267948966 0 0",
+        "",
+    );
     for i in 0..4 {
         let li = format!("link{}", i + 1);
-        link(&mut out, &li, p.m[i], [p.lc[i], 0.0, 0.0], [p.inertia[i]; 3]);
-        let parent = if i == 0 { "base".to_string() } else { format!("link{i}") };
+        link(
+            &mut out,
+            &li,
+            p.m[i],
+            [p.lc[i], 0.0, 0.0],
+            [p.inertia[i]; 3],
+        );
+        let parent = if i == 0 {
+            "base".to_string()
+        } else {
+            format!("link{i}")
+        };
         let at = if i == 0 { 0.0 } else { p.l[i - 1] };
-        joint(&mut out, &format!("joint{}", i + 1), "continuous", &parent, &li, [at, 0.0, 0.0], "0 0 0", "0 0 1");
+        joint(
+            &mut out,
+            &format!("joint{}", i + 1),
+            "continuous",
+            &parent,
+            &li,
+            [at, 0.0, 0.0],
+            "0 0 0",
+            "0 0 1",
+        );
     }
     let _ = writeln!(out, "  <link name=\"{PLANAR4_TIP}\"/>");
-    joint(&mut out, "tip_joint", "fixed", "link4", PLANAR4_TIP, [p.l[3], 0.0, 0.0], "0 0 0", "");
+    joint(
+        &mut out,
+        "tip_joint",
+        "fixed",
+        "link4",
+        PLANAR4_TIP,
+        [p.l[3], 0.0, 0.0],
+        "0 0 0",
+        "",
+    );
     out.push_str("</robot>\n");
     out
 }
@@ -110,16 +156,85 @@ pub fn quanser4_urdf(p: &Quanser4Urdf, name: &str) -> String {
         "<?xml version=\"1.0\"?>\n<!-- quanser4 (seed 000) {name}, written by hilo model urdf. z up, gravity -z. \
          -->\n<robot name=\"quanser4-{name}\">\n  <link name=\"base\"/>\n"
     );
-    link(&mut out, "link1", p.m1, [0.0, 0.0, p.lambda1 - p.lambda_c1], [p.i1a; 3]);
-    joint(&mut out, "waist", "continuous", "base", "link1", [0.0; 3], "0 0 0", "0 0 1");
-    link(&mut out, "link2", p.m2, [p.lambda2 - p.lambda_c2, 0.0, 0.0], [p.i2a, p.i2l, p.i2l]);
-    joint(&mut out, "shoulder", "continuous", "link1", "link2", [0.0, 0.0, p.lambda1], "0 0 0", "0 1 0");
-    link(&mut out, "link3", p.m3, [0.0, 0.0, -p.lambda_c3], [p.i3l, p.i3l, p.i3a]);
-    joint(&mut out, "elbow", "continuous", "link2", "link3", [p.lambda2, 0.0, 0.0], "0 0 0", "0 1 0");
-    link(&mut out, "link4", p.m4, [0.0, 0.0, -(p.lambda3 - p.lambda_c4)], [p.i4l, p.i4l, p.i4a]);
-    joint(&mut out, "wrist", "continuous", "link3", "link4", [0.0; 3], "0 0 0", "0 0 -1");
+    link(
+        &mut out,
+        "link1",
+        p.m1,
+        [0.0, 0.0, p.lambda1 - p.lambda_c1],
+        [p.i1a; 3],
+    );
+    joint(
+        &mut out,
+        "waist",
+        "continuous",
+        "base",
+        "link1",
+        [0.0; 3],
+        "0 0 0",
+        "0 0 1",
+    );
+    link(
+        &mut out,
+        "link2",
+        p.m2,
+        [p.lambda2 - p.lambda_c2, 0.0, 0.0],
+        [p.i2a, p.i2l, p.i2l],
+    );
+    joint(
+        &mut out,
+        "shoulder",
+        "continuous",
+        "link1",
+        "link2",
+        [0.0, 0.0, p.lambda1],
+        "0 0 0",
+        "0 1 0",
+    );
+    link(
+        &mut out,
+        "link3",
+        p.m3,
+        [0.0, 0.0, -p.lambda_c3],
+        [p.i3l, p.i3l, p.i3a],
+    );
+    joint(
+        &mut out,
+        "elbow",
+        "continuous",
+        "link2",
+        "link3",
+        [p.lambda2, 0.0, 0.0],
+        "0 0 0",
+        "0 1 0",
+    );
+    link(
+        &mut out,
+        "link4",
+        p.m4,
+        [0.0, 0.0, -(p.lambda3 - p.lambda_c4)],
+        [p.i4l, p.i4l, p.i4a],
+    );
+    joint(
+        &mut out,
+        "wrist",
+        "continuous",
+        "link3",
+        "link4",
+        [0.0; 3],
+        "0 0 0",
+        "0 0 -1",
+    );
     link(&mut out, QUANSER4_TIP, p.m_l, [0.0; 3], [0.0; 3]);
-    joint(&mut out, "payload_joint", "fixed", "link4", QUANSER4_TIP, [0.0, 0.0, -p.lambda3], "0 0 0", "");
+    joint(
+        &mut out,
+        "payload_joint",
+        "fixed",
+        "link4",
+        QUANSER4_TIP,
+        [0.0, 0.0, -p.lambda3],
+        "0 0 0",
+        "",
+    );
     out.push_str("</robot>\n");
     out
 }

@@ -34,6 +34,13 @@ pub struct DynamicsArgs {
     /// Default: table-2.1 for planar4, qarm for quanser4.
     #[arg(long)]
     pub params: Option<String>,
+    /// A URDF file instead of --robot: the chain from its root link to --tip, n joints
+    /// (then q, qd, qdd have n entries, M is n×n, J 6×n, Y n×10n).
+    #[arg(long, conflicts_with = "params")]
+    pub urdf: Option<String>,
+    /// Tip link of the URDF chain (default: the only leaf).
+    #[arg(long, requires = "urdf")]
+    pub tip: Option<String>,
 }
 
 /// One input line.
@@ -63,6 +70,9 @@ struct OutputLine {
 }
 
 pub fn run(args: &DynamicsArgs) -> Result<()> {
+    if let Some(file) = &args.urdf {
+        return crate::offline::urdf_dynamics::run(file, args.tip.as_deref());
+    }
     let robot = load_robot(&args.robot, args.params.as_deref())?;
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();

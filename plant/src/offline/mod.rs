@@ -2,3 +2,5 @@
 
 pub mod dynamics;
 pub mod simulate;
+pub mod urdf_dynamics;
+pub mod urdf_simulate;

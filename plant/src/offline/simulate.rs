@@ -36,11 +36,13 @@ pub struct SimulateArgs {
     pub params: Option<String>,
     /// Initial joint angles (rad), four comma-separated numbers (write --q0=-0.1,… for
     /// negative values).
-    #[arg(long, default_value = "0,0,0,0", allow_hyphen_values = true)]
-    pub q0: String,
-    /// Initial joint velocities (rad/s), four comma-separated numbers.
-    #[arg(long, default_value = "0,0,0,0", allow_hyphen_values = true)]
-    pub qd0: String,
+    /// Default: all zero. With --urdf: one number per joint of the chain.
+    #[arg(long, allow_hyphen_values = true)]
+    pub q0: Option<String>,
+    /// Initial joint velocities (rad/s), four comma-separated numbers (with --urdf: one
+    /// per joint). Default: all zero.
+    #[arg(long, allow_hyphen_values = true)]
+    pub qd0: Option<String>,
     /// Simulated time (s), > 0.
     #[arg(long, allow_hyphen_values = true)]
     pub duration: f64,
@@ -59,14 +61,27 @@ pub struct SimulateArgs {
     /// Output CSV file.
     #[arg(long)]
     pub out: String,
+    /// A URDF file instead of --robot (RK4 on the articulated-body algorithm; CSV header
+    /// t,q1..qn,qd1..qdn,energy).
+    #[arg(long, conflicts_with = "params")]
+    pub urdf: Option<String>,
+    /// Tip link of the URDF chain (default: the only leaf).
+    #[arg(long, requires = "urdf")]
+    pub tip: Option<String>,
 }
 
 /// CSV header, exactly.
 pub const CSV_HEADER: &str = "t,q1,q2,q3,q4,qd1,qd2,qd3,qd4,energy";
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
-    let q0 = parse_vec4("--q0", &args.q0)?;
-    let qd0 = parse_vec4("--qd0", &args.qd0)?;
+    // With --urdf the number of joints is known only once the file is loaded.
+    let initial = match args.urdf {
+        None => Some((
+            parse_vec4("--q0", args.q0.as_deref().unwrap_or("0,0,0,0"))?,
+            parse_vec4("--qd0", args.qd0.as_deref().unwrap_or("0,0,0,0"))?,
+        )),
+        Some(_) => None,
+    };
     positive_finite("--duration", args.duration)?;
     positive_finite("--dt", args.dt)?;
     if args.every == 0 {
@@ -81,6 +96,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             "--duration / --dt gives {steps} steps (expected 1 … 1e10)"
         )));
     }
+    let (Some((q0, qd0)), None) = (initial, &args.urdf) else {
+        let file = args.urdf.as_deref().unwrap_or_default();
+        return crate::offline::urdf_simulate::run(args, file, steps as u64);
+    };
     let robot = load_robot(&args.robot, args.params.as_deref())?;
     let file = std::fs::File::create(&args.out)
         .map_err(|e| HiloError::Io(format!("cannot create `{}`: {e}", args.out)))?;
