@@ -75,11 +75,14 @@ fn urdf(args: &UrdfArgs) -> Result<()> {
     let kind: RobotKind = args.robot.parse()?;
     let spec = args.params.as_deref().unwrap_or(kind.default_preset());
     let params = RobotParams::load(kind, spec)?;
-    // A file path is not a robot name: keep its stem.
-    let name = std::path::Path::new(spec)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| spec.to_string());
+    // A preset name is the robot's name; of a parameter file keep only the stem.
+    let name = match spec.strip_suffix(".toml") {
+        Some(path) => std::path::Path::new(path)
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| spec.to_string()),
+        None => spec.to_string(),
+    };
     let text = seed_urdf(&params, &name);
     match &args.out {
         Some(path) => std::fs::write(path, text)
