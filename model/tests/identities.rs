@@ -236,21 +236,9 @@ fn start(model: &Model) -> (Vec<f64>, Vec<f64>) {
     (q, qd)
 }
 
-/// 1 s by default (the test profile is only lightly optimised); the full 10 s run is
-/// `energy_drift_ten_seconds` (`cargo test --release -p hilo-model --test identities --
-/// --ignored`).
+/// The full 10 s for both robots (about 8 s in the test profile; in release 2.7 s:
+/// Panda 5.9e-11, UR5 5.8e-13).
 #[test]
-fn energy_drift_one_second() {
-    for (name, model) in robots() {
-        let (q, qd) = start(&model);
-        let drift = energy_drift(&model, &q, &qd, 1e-4, 10_000);
-        println!("{name}: energy drift over 1 s {drift:.2e}");
-        assert!(drift <= 1e-9, "{name}: drift {drift:e}");
-    }
-}
-
-#[test]
-#[ignore = "10 s of RK4 at 1e-4 per robot: run with --release -- --ignored"]
 fn energy_drift_ten_seconds() {
     for (name, model) in robots() {
         let (q, qd) = start(&model);

@@ -339,7 +339,8 @@ fn check_positive_mass_matrix(
         for p in 0..k {
             d -= l[(k, p)] * l[(k, p)];
         }
-        if !(d > 1e-12 * scale) {
+        // NaN pivots fail too.
+        if d.is_nan() || d <= 1e-12 * scale {
             return Err(UrdfError::Massless {
                 file: file.to_string(),
                 element: raw.joints[moving[k]].element.clone(),

@@ -64,6 +64,8 @@ fn link(out: &mut String, name: &str, mass: f64, com: [f64; 3], diag: [f64; 3]) 
     );
 }
 
+// One URDF <joint> element: its eight fields are the arguments.
+#[allow(clippy::too_many_arguments)]
 fn joint(
     out: &mut String,
     name: &str,
