@@ -1,30 +1,36 @@
 //! Composite rigid-body algorithm: the joint-space inertia matrix `M(q)`.
+//!
+//! In the root frame (Pinocchio's WORLD convention): with every body's inertia and
+//! motion subspace expressed in root axes, the composite inertia of the subtree at i is
+//! a plain sum `Ĩᵢ = Σ_{k≥i} ⁰Iₖ`, and `M_ji = ⁰Sⱼ · (Ĩᵢ ⁰Sᵢ)` for j ≤ i needs no
+//! transform up the chain — one 6-term dot product per entry.
 
 use super::data::Data;
-use super::model::Model;
+use super::model::{Model, MAX_DOF};
+use super::spatial::{Inertia, Motion, Se3};
 
 /// `M(q)` into `data.m` (both triangles filled).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     let n = model.nv();
     debug_assert_eq!(q.len(), n);
+    let mut s_world = [Motion::ZERO; MAX_DOF];
+    let mut o = Se3::IDENTITY;
     for (i, joint) in model.joints.iter().enumerate() {
-        data.li_m_i[i] = joint.transform(q[i]);
-        data.ic[i] = joint.inertia;
+        let x = joint.transform(q[i]);
+        data.li_m_i[i] = x;
+        o = o.compose(&x);
+        data.o_m_i[i] = o;
+        s_world[i] = o.act_motion(&joint.subspace());
+        data.ic[i] = o.act_inertia(&joint.inertia);
     }
+    let mut composite = Inertia::ZERO;
     for i in (0..n).rev() {
-        // Ic_i is complete here: every body below i was folded in by an earlier step.
-        let s = model.joints[i].subspace();
-        let mut f = data.ic[i].mul_motion(&s);
-        data.m[(i, i)] = s.dot(&f);
-        for j in (0..i).rev() {
-            f = data.li_m_i[j + 1].act_force(&f);
-            let mji = model.joints[j].subspace().dot(&f);
+        composite = composite.add(&data.ic[i]);
+        let f = composite.mul_motion(&s_world[i]);
+        for j in 0..=i {
+            let mji = s_world[j].dot(&f);
             data.m[(j, i)] = mji;
             data.m[(i, j)] = mji;
-        }
-        if i > 0 {
-            let folded = data.li_m_i[i].act_inertia(&data.ic[i]);
-            data.ic[i - 1] = data.ic[i - 1].add(&folded);
         }
     }
 }

@@ -34,7 +34,7 @@ pub struct Data {
     pub w: [Motion; MAX_DOF],
     /// Body forces.
     pub f: [Force; MAX_DOF],
-    /// Composite rigid-body inertias (CRBA).
+    /// Body inertias in root-frame axes (CRBA sums them into composites).
     pub ic: [Inertia; MAX_DOF],
     /// Articulated inertias (ABA).
     pub ia: [Mat6; MAX_DOF],

@@ -100,11 +100,17 @@ impl Se3 {
     pub fn act_inertia(&self, i: &Inertia) -> Inertia {
         let h = self.r * i.h;
         let rot = self.r * i.io * self.r.transpose();
-        let px = skew(&self.p);
-        let hx = skew(&h);
+        let p = &self.p;
         // I_o' = R I_o Rᵀ − ([h']×[p]× + [p]×[h']×) − m [p]×²  (parallel-axis theorem
-        // written for the first moment, so m = 0 needs no special case).
-        let io = rot - (hx * px + px * hx) - i.m * (px * px);
+        // written for the first moment, so m = 0 needs no special case), with the skew
+        // products in closed form, [a]×[b]× = b aᵀ − (a·b) 1, instead of 3×3 products.
+        let hp = h.dot(p);
+        let pp = p.dot(p);
+        let mut io = rot - p * h.transpose() - h * p.transpose() - i.m * (p * p.transpose());
+        let diag = 2.0 * hp + i.m * pp;
+        io[(0, 0)] += diag;
+        io[(1, 1)] += diag;
+        io[(2, 2)] += diag;
         Inertia {
             m: i.m,
             h: h + i.m * self.p,
