@@ -27,8 +27,8 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     for i in (0..n).rev() {
         composite = composite.add(&data.ic[i]);
         let f = composite.mul_motion(&s_world[i]);
-        for j in 0..=i {
-            let mji = s_world[j].dot(&f);
+        for (j, s_j) in s_world[..=i].iter().enumerate() {
+            let mji = s_j.dot(&f);
             data.m[(j, i)] = mji;
             data.m[(i, j)] = mji;
         }
