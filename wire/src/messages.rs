@@ -311,70 +311,80 @@ pub trait ValidPart: Sized {
 /// `dst` must be valid for writes of `MAX_JOINTS` f64.
 #[inline]
 unsafe fn write_head(dst: *mut [f64; MAX_JOINTS], src: &[f64; MAX_JOINTS], n: usize) {
-    std::ptr::copy_nonoverlapping(src.as_ptr(), dst.cast::<f64>(), n.min(MAX_JOINTS));
+    // SAFETY: the caller guarantees `dst` is valid for MAX_JOINTS writes; n is capped.
+    unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), dst.cast::<f64>(), n.min(MAX_JOINTS)) }
 }
 
 impl ValidPart for StateMsg {
     #[inline]
     unsafe fn write_valid(dst: *mut Self, src: &Self) {
-        use std::ptr::addr_of_mut;
-        addr_of_mut!((*dst).seq).write(src.seq);
-        addr_of_mut!((*dst).run_id).write(src.run_id);
-        addr_of_mut!((*dst).t_sim).write(src.t_sim);
-        addr_of_mut!((*dst).t_tick_ns).write(src.t_tick_ns);
-        addr_of_mut!((*dst).t_pub_ns).write(src.t_pub_ns);
-        addr_of_mut!((*dst).prev_round_trip_ns).write(src.prev_round_trip_ns);
-        addr_of_mut!((*dst).n_joints).write(src.n_joints);
-        addr_of_mut!((*dst).flags).write(src.flags);
-        addr_of_mut!((*dst).f_ext).write(src.f_ext);
-        let n = src.n();
-        write_head(addr_of_mut!((*dst).q), &src.q, n);
-        write_head(addr_of_mut!((*dst).qd), &src.qd, n);
-        write_head(addr_of_mut!((*dst).tau_applied), &src.tau_applied, n);
+        // SAFETY: `write_valid`'s contract: `dst` is valid for writes of Self.
+        unsafe {
+            use std::ptr::addr_of_mut;
+            addr_of_mut!((*dst).seq).write(src.seq);
+            addr_of_mut!((*dst).run_id).write(src.run_id);
+            addr_of_mut!((*dst).t_sim).write(src.t_sim);
+            addr_of_mut!((*dst).t_tick_ns).write(src.t_tick_ns);
+            addr_of_mut!((*dst).t_pub_ns).write(src.t_pub_ns);
+            addr_of_mut!((*dst).prev_round_trip_ns).write(src.prev_round_trip_ns);
+            addr_of_mut!((*dst).n_joints).write(src.n_joints);
+            addr_of_mut!((*dst).flags).write(src.flags);
+            addr_of_mut!((*dst).f_ext).write(src.f_ext);
+            let n = src.n();
+            write_head(addr_of_mut!((*dst).q), &src.q, n);
+            write_head(addr_of_mut!((*dst).qd), &src.qd, n);
+            write_head(addr_of_mut!((*dst).tau_applied), &src.tau_applied, n);
+        }
     }
 }
 
 impl ValidPart for TorqueMsg {
     #[inline]
     unsafe fn write_valid(dst: *mut Self, src: &Self) {
-        use std::ptr::addr_of_mut;
-        addr_of_mut!((*dst).seq).write(src.seq);
-        addr_of_mut!((*dst).run_id).write(src.run_id);
-        addr_of_mut!((*dst).t_state_pub_ns).write(src.t_state_pub_ns);
-        addr_of_mut!((*dst).t_recv_ns).write(src.t_recv_ns);
-        addr_of_mut!((*dst).t_compute_start_ns).write(src.t_compute_start_ns);
-        addr_of_mut!((*dst).t_compute_end_ns).write(src.t_compute_end_ns);
-        addr_of_mut!((*dst).controller_id).write(src.controller_id);
-        addr_of_mut!((*dst).n_joints).write(src.n_joints);
-        addr_of_mut!((*dst)._reserved).write(src._reserved);
-        write_head(addr_of_mut!((*dst).tau), &src.tau, src.n());
+        // SAFETY: `write_valid`'s contract: `dst` is valid for writes of Self.
+        unsafe {
+            use std::ptr::addr_of_mut;
+            addr_of_mut!((*dst).seq).write(src.seq);
+            addr_of_mut!((*dst).run_id).write(src.run_id);
+            addr_of_mut!((*dst).t_state_pub_ns).write(src.t_state_pub_ns);
+            addr_of_mut!((*dst).t_recv_ns).write(src.t_recv_ns);
+            addr_of_mut!((*dst).t_compute_start_ns).write(src.t_compute_start_ns);
+            addr_of_mut!((*dst).t_compute_end_ns).write(src.t_compute_end_ns);
+            addr_of_mut!((*dst).controller_id).write(src.controller_id);
+            addr_of_mut!((*dst).n_joints).write(src.n_joints);
+            addr_of_mut!((*dst)._reserved).write(src._reserved);
+            write_head(addr_of_mut!((*dst).tau), &src.tau, src.n());
+        }
     }
 }
 
 impl ValidPart for TelemetryMsg {
     #[inline]
     unsafe fn write_valid(dst: *mut Self, src: &Self) {
-        use std::ptr::addr_of_mut;
-        addr_of_mut!((*dst).seq).write(src.seq);
-        addr_of_mut!((*dst).t_sim).write(src.t_sim);
-        addr_of_mut!((*dst).n_theta).write(src.n_theta);
-        addr_of_mut!((*dst).task_dim).write(src.task_dim);
-        addr_of_mut!((*dst).n_joints).write(src.n_joints);
-        addr_of_mut!((*dst)._reserved).write(src._reserved);
-        addr_of_mut!((*dst).theta_hat_dot_norm).write(src.theta_hat_dot_norm);
-        addr_of_mut!((*dst).manipulability).write(src.manipulability);
-        addr_of_mut!((*dst).compute_ns).write(src.compute_ns);
-        addr_of_mut!((*dst).x).write(src.x);
-        addr_of_mut!((*dst).x_des).write(src.x_des);
-        addr_of_mut!((*dst).task_err).write(src.task_err);
-        write_head(addr_of_mut!((*dst).q_des), &src.q_des, src.n());
-        write_head(addr_of_mut!((*dst).joint_err), &src.joint_err, src.n());
-        let n_theta = (src.n_theta as usize).min(MAX_PARAMS);
-        std::ptr::copy_nonoverlapping(
-            src.theta_hat.as_ptr(),
-            addr_of_mut!((*dst).theta_hat).cast::<f64>(),
-            n_theta,
-        );
+        // SAFETY: `write_valid`'s contract: `dst` is valid for writes of Self.
+        unsafe {
+            use std::ptr::addr_of_mut;
+            addr_of_mut!((*dst).seq).write(src.seq);
+            addr_of_mut!((*dst).t_sim).write(src.t_sim);
+            addr_of_mut!((*dst).n_theta).write(src.n_theta);
+            addr_of_mut!((*dst).task_dim).write(src.task_dim);
+            addr_of_mut!((*dst).n_joints).write(src.n_joints);
+            addr_of_mut!((*dst)._reserved).write(src._reserved);
+            addr_of_mut!((*dst).theta_hat_dot_norm).write(src.theta_hat_dot_norm);
+            addr_of_mut!((*dst).manipulability).write(src.manipulability);
+            addr_of_mut!((*dst).compute_ns).write(src.compute_ns);
+            addr_of_mut!((*dst).x).write(src.x);
+            addr_of_mut!((*dst).x_des).write(src.x_des);
+            addr_of_mut!((*dst).task_err).write(src.task_err);
+            write_head(addr_of_mut!((*dst).q_des), &src.q_des, src.n());
+            write_head(addr_of_mut!((*dst).joint_err), &src.joint_err, src.n());
+            let n_theta = (src.n_theta as usize).min(MAX_PARAMS);
+            std::ptr::copy_nonoverlapping(
+                src.theta_hat.as_ptr(),
+                addr_of_mut!((*dst).theta_hat).cast::<f64>(),
+                n_theta,
+            );
+        }
     }
 }
 

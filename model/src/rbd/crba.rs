@@ -1,0 +1,36 @@
+//! Composite rigid-body algorithm: the joint-space inertia matrix `M(q)`.
+//!
+//! In the root frame (Pinocchio's WORLD convention): with every body's inertia and
+//! motion subspace expressed in root axes, the composite inertia of the subtree at i is
+//! a plain sum `Ĩᵢ = Σ_{k≥i} ⁰Iₖ`, and `M_ji = ⁰Sⱼ · (Ĩᵢ ⁰Sᵢ)` for j ≤ i needs no
+//! transform up the chain — one 6-term dot product per entry.
+
+use super::data::Data;
+use super::model::{Model, MAX_DOF};
+use super::spatial::{Inertia, Motion, Se3};
+
+/// `M(q)` into `data.m` (both triangles filled).
+pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
+    let n = model.nv();
+    debug_assert_eq!(q.len(), n);
+    let mut s_world = [Motion::ZERO; MAX_DOF];
+    let mut o = Se3::IDENTITY;
+    for (i, joint) in model.joints.iter().enumerate() {
+        let x = joint.transform(q[i]);
+        data.li_m_i[i] = x;
+        o = o.compose(&x);
+        data.o_m_i[i] = o;
+        s_world[i] = o.act_motion(&joint.subspace());
+        data.ic[i] = o.act_inertia(&joint.inertia);
+    }
+    let mut composite = Inertia::ZERO;
+    for i in (0..n).rev() {
+        composite = composite.add(&data.ic[i]);
+        let f = composite.mul_motion(&s_world[i]);
+        for (j, s_j) in s_world[..=i].iter().enumerate() {
+            let mji = s_j.dot(&f);
+            data.m[(j, i)] = mji;
+            data.m[(i, j)] = mji;
+        }
+    }
+}
