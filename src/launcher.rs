@@ -597,9 +597,17 @@ fn print_summary(s: &RunSummary) {
         row("wake latency", &s.wake_latency_ns);
         row("period jitter", &s.period_jitter_ns);
     }
+    // NaN: the law has no joint reference (task-space laws): "–", not a number.
+    let absent = |v: f64| {
+        if v.is_nan() {
+            "–".to_string()
+        } else {
+            format!("{v:.3e}")
+        }
+    };
     println!(
-        "  tracking (last {:.1} s): joint RMS {:.3e} rad, max {:.3e} rad; task RMS {:.3e} m, final {:.3e} m",
-        s.tracking.window_s, s.tracking.rms_joint_rad, s.tracking.max_joint_rad, s.tracking.rms_task_m, s.tracking.final_task_m
+        "  tracking (last {:.1} s): joint RMS {} rad, max {} rad; task RMS {:.3e} m, final {:.3e} m",
+        s.tracking.window_s, absent(s.tracking.rms_joint_rad), absent(s.tracking.max_joint_rad), s.tracking.rms_task_m, s.tracking.final_task_m
     );
     if !s.estimates.theta_hat_final.is_empty() {
         println!(
@@ -608,6 +616,11 @@ fn print_summary(s: &RunSummary) {
             s.estimates.theta_hat_dot_norm_last_s,
             s.estimates.rel_err_final
         );
+        if let (Some(rise), Some(v0)) =
+            (s.estimates.lyapunov_max_rise, s.estimates.lyapunov_initial)
+        {
+            println!("  Lyapunov: V(0) {v0:.4e}, largest relative rise {rise:.3e}");
+        }
     }
     if let (Some(w), Some(w0)) = (
         s.manipulability.mean_with_subtask,

@@ -27,6 +27,12 @@ impl LawVisitor for Bench<'_> {
         let q0 = Vec4::from(self.q0);
         let w = Vec4::new(0.3, -0.2, 0.25, 0.4);
         let mut k: u64 = 0;
+        law.start(&LawInput {
+            t: 0.0,
+            q: q0,
+            qd: Vec4::zeros(),
+            f_ext: [0.0; 3],
+        });
         self.c.bench_function(&self.name, |b| {
             b.iter(|| {
                 k += 1;
@@ -38,7 +44,7 @@ impl LawVisitor for Bench<'_> {
                     qd: w * (0.3 * ph.cos()),
                     f_ext: [0.0; 3],
                 };
-                black_box(law.update(black_box(&x)))
+                black_box(law.update(black_box(&x), 1e-3))
             })
         });
     }

@@ -15,6 +15,8 @@ const MAX_STEP_S: f64 = 0.1;
 #[derive(Clone, Debug)]
 pub struct Estimate<const NP: usize> {
     theta_hat: SVector<f64, NP>,
+    /// Θ̂(0) as configured: where `reset` puts the estimate back.
+    initial: SVector<f64, NP>,
     gamma: SVector<f64, NP>,
     /// Θ̂̇ of the last committed update (integrated at the next one).
     rate: SVector<f64, NP>,
@@ -31,10 +33,39 @@ impl<const NP: usize> Estimate<NP> {
         };
         Estimate {
             theta_hat,
+            initial: theta_hat,
             gamma: SVector::from_fn(|i, _| cfg.gamma.get(i).copied().unwrap_or(1.0)),
             rate: SVector::zeros(),
             t_prev: None,
         }
+    }
+
+    /// A new run: Θ̂ back to Θ̂(0), nothing left to integrate.
+    #[inline]
+    pub fn reset(&mut self) {
+        self.theta_hat = self.initial;
+        self.rate = SVector::zeros();
+        self.t_prev = None;
+    }
+
+    /// `½ Θ̃ᵀΓ⁻¹Θ̃` with Θ̃ = Θ̂ − Θ. Entries with Γᵢ = 0 are left out: their Θ̃ᵢ never
+    /// changes, so they add a constant, and 1/Γᵢ is infinite. `None` if `theta` is not
+    /// NP long.
+    pub fn lyapunov_term(&self, theta: &[f64]) -> Option<f64> {
+        (theta.len() == NP).then(|| {
+            let mut v = 0.0;
+            for ((g, th), t) in self.gamma.iter().zip(self.theta_hat.iter()).zip(theta) {
+                if *g > 0.0 {
+                    v += 0.5 * (th - t) * (th - t) / g;
+                }
+            }
+            v
+        })
+    }
+
+    /// Γ's largest entry (the Θ̃ bound implied by V uses it).
+    pub fn gamma_max(&self) -> f64 {
+        self.gamma.iter().fold(0.0f64, |m, g| m.max(*g))
     }
 
     /// Θ̂ advanced to time `t` by one Euler step (not committed).

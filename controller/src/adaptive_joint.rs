@@ -13,7 +13,7 @@ use shared::model::{RobotModel, Vec4};
 use shared::scenario::AdaptationConfig;
 
 use crate::adaptation::{all_finite, Estimate};
-use crate::law::{finite, ControlError, ControlLaw, LawInput};
+use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
 use crate::trajectory::JointTrajectory;
 
 #[derive(Clone, Debug)]
@@ -23,8 +23,10 @@ pub struct AdaptiveJoint<R, const TD: usize, const NP: usize> {
     kd: Vec4,
     trajectory: JointTrajectory,
     estimate: Estimate<NP>,
-    q_des: Vec4,
     rate_norm: f64,
+    /// q and s of the last update (the Lyapunov function is evaluated at them).
+    q_last: Vec4,
+    s_last: Option<Vec4>,
 }
 
 impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> AdaptiveJoint<R, TD, NP> {
@@ -44,8 +46,9 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> AdaptiveJoint<R, T
             kd,
             trajectory,
             estimate,
-            q_des: Vec4::zeros(),
             rate_norm: 0.0,
+            q_last: Vec4::zeros(),
+            s_last: None,
         }
     }
 
@@ -61,8 +64,14 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw
         "adaptive-joint"
     }
 
+    fn start(&mut self, _initial: &LawInput) {
+        self.estimate.reset();
+        self.rate_norm = 0.0;
+        self.s_last = None;
+    }
+
     #[inline]
-    fn update(&mut self, x: &LawInput) -> Result<Vec4, ControlError> {
+    fn update(&mut self, x: &LawInput, _period: f64) -> Result<Command, ControlError> {
         x.check()?;
         let theta_hat = self.estimate.predict(x.t);
         let d = self.trajectory.at(x.t);
@@ -79,12 +88,23 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw
         }
         self.estimate.commit(x.t, theta_hat, rate);
         self.rate_norm = rate.norm();
-        self.q_des = d.q;
-        Ok(tau)
+        self.q_last = x.q;
+        self.s_last = Some(s);
+        Ok(Command {
+            tau,
+            q_des: Some(d.q),
+            x_des: None,
+        })
     }
 
-    fn q_des(&self) -> Vec4 {
-        self.q_des
+    /// `½ sᵀM(q)s + ½ Θ̃ᵀΓ⁻¹Θ̃` at the last update.
+    fn lyapunov(&self, theta: &[f64]) -> Option<f64> {
+        let s = self.s_last?;
+        let kinetic = 0.5 * s.dot(&(self.model.mass_matrix(&self.q_last) * s));
+        Some(kinetic + self.estimate.lyapunov_term(theta)?)
+    }
+    fn gamma_max(&self) -> f64 {
+        self.estimate.gamma_max()
     }
     fn theta_hat(&self) -> &[f64] {
         self.estimate.theta_hat().as_slice()

@@ -12,10 +12,10 @@
 
 use nalgebra::{SVector, Vector2};
 use shared::model::{RobotModel, Vec4};
-use shared::scenario::AdaptationConfig;
+use shared::scenario::{AdaptationConfig, TaskTerm};
 
 use crate::adaptation::{all_finite, Estimate};
-use crate::law::{finite, ControlError, ControlLaw, LawInput};
+use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
 use crate::redundancy::{joint_reference, pseudo_inverse, SubTaskLaw};
 use crate::task_trajectory::TaskTrajectory;
 
@@ -23,6 +23,8 @@ use crate::task_trajectory::TaskTrajectory;
 #[derive(Clone, Copy, Debug)]
 pub struct TaskReference {
     pub e: Vector2<f64>,
+    /// `ė = ẋ_d − J q̇`.
+    pub e_dot: Vector2<f64>,
     pub qr_d: Vec4,
     pub qr_dd: Vec4,
     pub x_des: Vector2<f64>,
@@ -34,13 +36,15 @@ pub struct AdaptiveTask<R, const NP: usize> {
     ks: Vec4,
     lambda: f64,
     kx: f64,
+    task_term: TaskTerm,
     subtask: SubTaskLaw,
     subtask_enabled: bool,
     trajectory: TaskTrajectory,
     estimate: Estimate<NP>,
-    q_last: Vec4,
-    x_des: Vector2<f64>,
     rate_norm: f64,
+    /// q, s and e of the last update (the Lyapunov function is evaluated at them).
+    q_last: Vec4,
+    s_last: Option<(Vec4, Vector2<f64>)>,
 }
 
 impl<R: RobotModel<2, NP>, const NP: usize> AdaptiveTask<R, NP> {
@@ -60,14 +64,36 @@ impl<R: RobotModel<2, NP>, const NP: usize> AdaptiveTask<R, NP> {
             ks: Vec4::from(ks),
             lambda,
             kx,
+            task_term: TaskTerm::Kx,
             subtask,
             subtask_enabled: true,
             trajectory,
             estimate,
-            q_last: Vec4::zeros(),
-            x_des: Vector2::zeros(),
             rate_norm: 0.0,
+            q_last: Vec4::zeros(),
+            s_last: None,
         }
+    }
+
+    /// Add the seed's task term (seed 001 eq. 2) to τ (besides `k_x Jᵀe`, if k_x > 0).
+    pub fn with_task_term(mut self, term: TaskTerm) -> Self {
+        self.task_term = term;
+        self
+    }
+
+    /// `Jᵀτ̄`, `τ̄ = K_r r − K_J ė`, `r = −λe + Jq̇` (seed 001 eq. 2), and the sign it
+    /// enters τ with (0 when the option is off).
+    #[inline]
+    fn seed_task_term(&self, q: &Vec4, qd: &Vec4, r: &TaskReference) -> Vec4 {
+        let (kr, kj, sign) = match self.task_term {
+            TaskTerm::Kx => return Vec4::zeros(),
+            TaskTerm::Seed { kr, kj } => (kr, kj, -1.0),
+            TaskTerm::SeedAsPrinted { kr, kj } => (kr, kj, 1.0),
+        };
+        let j = self.model.jacobian(q);
+        let rr = j * qd - r.e * self.lambda;
+        let tau_bar = rr * kr - r.e_dot * kj;
+        j.transpose() * tau_bar * sign
     }
 
     /// Switch the sub-task off (Ψ = 0): the comparison run of the manipulability
@@ -100,6 +126,7 @@ impl<R: RobotModel<2, NP>, const NP: usize> AdaptiveTask<R, NP> {
         let (qr_d, qr_dd) = joint_reference(&p, &u, &u_dot, &psi, &psi_dot);
         Ok(TaskReference {
             e,
+            e_dot,
             qr_d,
             qr_dd,
             x_des: d.x,
@@ -112,8 +139,14 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for AdaptiveTask<R, NP> {
         "adaptive-task"
     }
 
+    fn start(&mut self, _initial: &LawInput) {
+        self.estimate.reset();
+        self.rate_norm = 0.0;
+        self.s_last = None;
+    }
+
     #[inline]
-    fn update(&mut self, x: &LawInput) -> Result<Vec4, ControlError> {
+    fn update(&mut self, x: &LawInput, _period: f64) -> Result<Command, ControlError> {
         x.check()?;
         let theta_hat = self.estimate.predict(x.t);
         let r = self.reference(x.t, &x.q, &x.qd)?;
@@ -123,6 +156,7 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for AdaptiveTask<R, NP> {
         if self.kx > 0.0 {
             tau += self.model.jacobian(&x.q).transpose() * (r.e * self.kx);
         }
+        tau += self.seed_task_term(&x.q, &x.qd, &r);
         let tau = finite(tau)?;
         let rate = self.estimate.rate_of(&y, &s, -1.0);
         if !all_finite(&rate) {
@@ -131,15 +165,24 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for AdaptiveTask<R, NP> {
         self.estimate.commit(x.t, theta_hat, rate);
         self.rate_norm = rate.norm();
         self.q_last = x.q;
-        self.x_des = r.x_des;
-        Ok(tau)
+        self.s_last = Some((s, r.e));
+        Ok(Command {
+            tau,
+            // A task-space law has no joint reference.
+            q_des: None,
+            x_des: Some([r.x_des[0], r.x_des[1], 0.0]),
+        })
     }
 
-    fn q_des(&self) -> Vec4 {
-        self.q_last
+    /// `½ sᵀM(q)s + ½ Θ̃ᵀΓ⁻¹Θ̃ + ½ k_x eᵀe` at the last update.
+    fn lyapunov(&self, theta: &[f64]) -> Option<f64> {
+        let (s, e) = self.s_last?;
+        let kinetic = 0.5 * s.dot(&(self.model.mass_matrix(&self.q_last) * s));
+        let task = 0.5 * self.kx * e.dot(&e);
+        Some(kinetic + task + self.estimate.lyapunov_term(theta)?)
     }
-    fn x_des(&self) -> Option<[f64; 3]> {
-        Some([self.x_des[0], self.x_des[1], 0.0])
+    fn gamma_max(&self) -> f64 {
+        self.estimate.gamma_max()
     }
     fn theta_hat(&self) -> &[f64] {
         self.estimate.theta_hat().as_slice()
@@ -164,6 +207,43 @@ mod tests {
         };
         let tr = TaskTrajectory::from_config(&TrajectoryConfig::task_type2(), [0.0; 2]).unwrap();
         AdaptiveTask::new(m, [10.0; 4], 3.0, 0.0, subtask, &ad, tr)
+    }
+
+    /// The seed's task term: the two options differ from the default law by exactly
+    /// ∓Jᵀ(K_r(Jq̇ − λe) − K_J(ẋ_d − Jq̇)), assembled here from J and the trajectory.
+    #[test]
+    fn seed_task_term_adds_minus_or_plus_jt_tau_bar() {
+        let (kr, kj) = (7.0, 3.0);
+        let q = Vec4::new(0.4, 0.3, 0.3, 0.4);
+        let qd = Vec4::new(0.2, -0.1, 0.3, 0.1);
+        let x = LawInput {
+            t: 0.7,
+            q,
+            qd,
+            f_ext: [0.0; 3],
+        };
+        let base = law(SubTaskLaw::None).update(&x, 1e-3).unwrap().tau;
+        let m = Planar4::new(Planar4Params::preset("table-2.1").unwrap());
+        let j = m.jacobian(&q);
+        let tr = TaskTrajectory::from_config(&TrajectoryConfig::task_type2(), [0.0; 2]).unwrap();
+        let d = tr.at(0.7);
+        let xe = m.forward_kinematics(&q);
+        let e = d.x - Vector2::new(xe[0], xe[1]);
+        let ed = d.xd - j * qd;
+        let tau_bar = (j * qd - e * 3.0) * kr - ed * kj;
+        let jt = j.transpose() * tau_bar;
+        for (term, sign) in [
+            (TaskTerm::Seed { kr, kj }, -1.0),
+            (TaskTerm::SeedAsPrinted { kr, kj }, 1.0),
+        ] {
+            let tau = law(SubTaskLaw::None)
+                .with_task_term(term)
+                .update(&x, 1e-3)
+                .unwrap()
+                .tau;
+            assert!(((tau - base) - jt * sign).amax() < 1e-9, "{term:?}");
+        }
+        assert!(jt.amax() > 1.0, "the term is not negligible here: {jt:?}");
     }
 
     /// q̈_r (analytic: J̇, d/dt J⁺, Ṅ, Ψ̇) equals the time derivative of q̇_r along a

@@ -35,7 +35,7 @@ pub trait LawVisitor {
     fn visit<R, L, const TD: usize, const NP: usize>(self, model: R, law: L) -> Self::Out
     where
         R: RobotModel<TD, NP> + Clone,
-        L: ControlLaw;
+        L: ControlLaw + Clone;
 }
 
 /// Build the scenario's law on its robot and hand both to `v`.
@@ -73,7 +73,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
                 SubTaskLaw::from_config(&c.subtask),
                 ad,
                 tr,
-            );
+            )
+            .with_task_term(c.task_term);
             law.set_subtask_enabled(opts.subtask);
             Ok(v.visit(m, law))
         }
@@ -86,7 +87,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let TrajectoryConfig::Point { x } = sc.trajectory else {
                 return Err(missing("a `point` trajectory (X_eq)"));
             };
-            Ok(v.visit(m.clone(), Impedance::new(m, c.ks, c.lambda, rm, x)))
+            let law = Impedance::new(m.clone(), c.ks, c.lambda, rm, x).with_form(c.impedance_form);
+            Ok(v.visit(m, law))
         }
         // The scenario validation rejects these (the arm is not redundant).
         (RobotParams::Quanser4(_), ControllerKind::AdaptiveTask | ControllerKind::Impedance) => {
@@ -120,6 +122,9 @@ where
     let c = &sc.controller;
     match adaptation {
         Some(ad) => v.visit(m.clone(), AdaptiveJoint::new(m, c.kp, c.kd, ad, joint)),
-        None => v.visit(m.clone(), FlPd::new(m, c.kp, c.kd, joint)),
+        None => v.visit(
+            m.clone(),
+            FlPd::new(m, c.kp, c.kd, joint).with_form(c.fl_pd_form),
+        ),
     }
 }

@@ -15,9 +15,9 @@
 
 use nalgebra::{SVector, Vector2};
 use shared::model::{RobotModel, Vec4};
-use shared::scenario::ReferenceModel;
+use shared::scenario::{ImpedanceForm, ReferenceModel};
 
-use crate::law::{finite, ControlError, ControlLaw, LawInput};
+use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
 use crate::redundancy::pseudo_inverse;
 
 /// Longest step the reference model integrates over at once.
@@ -34,11 +34,12 @@ pub struct Impedance<R, const NP: usize> {
     damping: f64,
     stiffness: f64,
     x_eq: Vector2<f64>,
-    /// Reference model state X_m, Ẋ_m and the time it is at (None before the first update).
+    form: ImpedanceForm,
+    /// Reference model state X_m, Ẋ_m and the time it is at (None before the first
+    /// update of a run: `start` clears it, so a new run starts the model afresh).
     x_m: Vector2<f64>,
     xd_m: Vector2<f64>,
     t_prev: Option<f64>,
-    q_last: Vec4,
 }
 
 impl<R: RobotModel<2, NP>, const NP: usize> Impedance<R, NP> {
@@ -58,11 +59,17 @@ impl<R: RobotModel<2, NP>, const NP: usize> Impedance<R, NP> {
             damping: reference.damping,
             stiffness: reference.stiffness,
             x_eq: Vector2::from(x_eq),
+            form: ImpedanceForm::Standard,
             x_m: Vector2::zeros(),
             xd_m: Vector2::zeros(),
             t_prev: None,
-            q_last: Vec4::zeros(),
         }
+    }
+
+    /// The law of `form` (the standard one, or seed 001 eq. 11 read literally).
+    pub fn with_form(mut self, form: ImpedanceForm) -> Self {
+        self.form = form;
+        self
     }
 
     /// The reference model's position X_m.
@@ -87,8 +94,16 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
         "impedance"
     }
 
+    /// The reference model restarts at rest where the arm is at the next update
+    /// (not where the last run left it).
+    fn start(&mut self, _initial: &LawInput) {
+        self.t_prev = None;
+        self.x_m = Vector2::zeros();
+        self.xd_m = Vector2::zeros();
+    }
+
     #[inline]
-    fn update(&mut self, inp: &LawInput) -> Result<Vec4, ControlError> {
+    fn update(&mut self, inp: &LawInput, _period: f64) -> Result<Command, ControlError> {
         inp.check()?;
         let (q, qd) = (&inp.q, &inp.qd);
         let f = Vector2::new(inp.f_ext[0], inp.f_ext[1]);
@@ -102,6 +117,8 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
                 xd_m += self.model_accel(&x_m, &xd_m, &f) * dt;
                 x_m += xd_m * dt;
             }
+            // Time stood still or jumped back or far ahead without a `start`: hold the
+            // model where it is rather than integrate over a gap that is not motion.
             Some(_) => {}
             // Start at rest where the arm is: the model then carries it to X_eq.
             None => {
@@ -118,14 +135,30 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
         let x_err = x - x_m;
         let xr_d = xd_m - x_err * self.lambda1;
         let xr_dd = xdd_m - (x_dot - xd_m) * self.lambda1;
-        let qr_d = p.jp * xr_d;
-        let qr_dd = p.jp_dot * xr_d + p.jp * xr_dd;
-        let s = qd - qr_d;
-        // M q̈_r + C(q, q̇) q̇_r + G through the regressor: one pass over the shared
-        // trigonometry instead of three separate model evaluations.
-        let tau = self.model.regressor(q, qd, &qr_d, &qr_dd) * self.theta
-            - self.ks.component_mul(&s)
-            - j.transpose() * f;
+        let tau = match self.form {
+            ImpedanceForm::Standard => {
+                let qr_d = p.jp * xr_d;
+                let qr_dd = p.jp_dot * xr_d + p.jp * xr_dd;
+                let s = qd - qr_d;
+                // M q̈_r + C(q, q̇) q̇_r + G through the regressor: one pass over the
+                // shared trigonometry instead of three separate model evaluations.
+                self.model.regressor(q, qd, &qr_d, &qr_dd) * self.theta
+                    - self.ks.component_mul(&s)
+                    - j.transpose() * f
+            }
+            // Eq. 11 as printed, J⁻¹ read as J⁺ (so `J J⁻¹ Ẋ_r` is Ẋ_r), X_eq constant:
+            // `a = J⁺(−(c/m)Ẋ − (k/m)(X − X_eq) + λ₂²X̃ − Ẋ_r)`, `v = J⁺Ẋ_r`,
+            // `τ = M a + C v + G`. No K, no force compensation, no null-space damping.
+            ImpedanceForm::SeedEq11 { lambda2 } => {
+                let inner = -x_dot * (self.damping / self.mass)
+                    - (x - self.x_eq) * (self.stiffness / self.mass)
+                    + x_err * (lambda2 * lambda2)
+                    - xr_d;
+                let a = p.jp * inner;
+                let v = p.jp * xr_d;
+                self.model.regressor(q, qd, &v, &a) * self.theta
+            }
+        };
         let tau = finite(tau)?;
         if !(x_m.iter().chain(xd_m.iter()).all(|v| v.is_finite())) {
             return Err(ControlError::NonFiniteOutput);
@@ -133,15 +166,54 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
         self.x_m = x_m;
         self.xd_m = xd_m;
         self.t_prev = Some(inp.t);
-        self.q_last = *q;
-        Ok(tau)
+        Ok(Command {
+            tau,
+            // Task space: no joint reference. The task reference is the regulation
+            // target X_eq (the task error is the distance to it).
+            q_des: None,
+            x_des: Some([self.x_eq[0], self.x_eq[1], 0.0]),
+        })
     }
+}
 
-    fn q_des(&self) -> Vec4 {
-        self.q_last
-    }
-    /// The regulation target X_eq (the task error is the distance to it).
-    fn x_des(&self) -> Option<[f64; 3]> {
-        Some([self.x_eq[0], self.x_eq[1], 0.0])
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::model::Planar4;
+    use shared::params::Planar4Params;
+
+    /// The literal eq. 11 at the first update (X_m = X, Ẋ_m = 0, so X̃ = 0 and
+    /// Ẋ_r = 0): `a = J⁺(−(c/m)Ẋ − (k/m)(X − X_eq))`, `v = 0`, `τ = M a + C·0 + G`,
+    /// assembled here from M and G; and it differs from the standard form.
+    #[test]
+    fn seed_eq11_form_is_m_a_plus_g_at_the_first_update() {
+        let m = Planar4::new(Planar4Params::preset("table-2.3").unwrap());
+        let rm = ReferenceModel {
+            mass: 2.0,
+            damping: 20.0,
+            stiffness: 100.0,
+        };
+        let x_eq = [1.8, 2.6];
+        let inp = LawInput {
+            t: 0.0,
+            q: Vec4::new(0.39, 0.31, 0.29, 0.39),
+            qd: Vec4::new(0.1, -0.2, 0.15, 0.05),
+            f_ext: [0.0; 3],
+        };
+        let mut seed = Impedance::new(m.clone(), [10.0; 4], 10.0, &rm, x_eq)
+            .with_form(ImpedanceForm::SeedEq11 { lambda2: 3.0 });
+        let mut std_law = Impedance::new(m.clone(), [10.0; 4], 10.0, &rm, x_eq);
+        seed.start(&inp);
+        std_law.start(&inp);
+        let tau = seed.update(&inp, 1e-3).unwrap().tau;
+        let j = m.jacobian(&inp.q);
+        let p = pseudo_inverse(&j, &m.jacobian_dot(&inp.q, &inp.qd)).unwrap();
+        let x = m.forward_kinematics(&inp.q);
+        let xdot = j * inp.qd;
+        let inner = -xdot * (20.0 / 2.0) - (x - Vector2::from(x_eq)) * (100.0 / 2.0);
+        let expected = m.mass_matrix(&inp.q) * (p.jp * inner) + m.gravity(&inp.q);
+        assert!((tau - expected).amax() < 1e-9, "{tau:?} vs {expected:?}");
+        let tau_std = std_law.update(&inp, 1e-3).unwrap().tau;
+        assert!((tau - tau_std).amax() > 1e-3);
     }
 }

@@ -62,29 +62,53 @@ pub fn finite(tau: Vec4) -> Result<Vec4, ControlError> {
     }
 }
 
-/// A control law: configured (and all memory allocated) before the loop starts;
-/// `update` is bounded, allocation-free, never blocks and never panics: bad input
+/// What a law commands for one cycle: the torque, and the references it aims at.
+///
+/// A reference the law does not have is `None`, never a stand-in value: task-space
+/// laws have no joint reference (`q_des: None`), joint-space laws no task reference of
+/// their own (`x_des: None`; the task error is then measured against h(q_d)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    pub tau: Vec4,
+    pub q_des: Option<Vec4>,
+    pub x_des: Option<[f64; 3]>,
+}
+
+/// A control law, after ros2_control's controller lifecycle: configured (and all
+/// memory allocated) before the loop starts; `start` on every new plant run (what
+/// ros2_control calls `on_activate`); then `update` once per cycle. `start` and
+/// `update` are bounded, allocation-free, never block and never panic: bad input
 /// gives an error, and the law's state is then left unchanged.
 pub trait ControlLaw {
     /// Name as in scenario files (`fl-pd`, …).
     fn name(&self) -> &'static str;
-    /// Compute τ for this cycle.
-    fn update(&mut self, input: &LawInput) -> Result<Vec4, ControlError>;
-    /// Desired joint position of the last update (task-space laws, which have none,
-    /// return the measured q, so their joint error reads 0).
-    fn q_des(&self) -> Vec4;
-    /// Task-space reference of the last update, for task-space laws: x_d (tracking)
-    /// or X_eq (impedance regulation). `None` for joint-space laws (the task error is
-    /// then measured against h(q_d)).
-    fn x_des(&self) -> Option<[f64; 3]> {
-        None
-    }
+    /// A new run begins at `initial`: forget everything the last run left behind
+    /// (reference-model state, integrators, filtered signals); adaptive estimates
+    /// return to their configured Θ̂(0) (which `--resume` sets to the last published
+    /// estimate before the law is built).
+    fn start(&mut self, initial: &LawInput);
+    /// Compute this cycle's command. `period` is the nominal control period (s); the
+    /// laws integrate over the measured gap between states' `t`, which equals it
+    /// unless a state was skipped.
+    fn update(&mut self, input: &LawInput, period: f64) -> Result<Command, ControlError>;
     /// Current parameter estimate Θ̂ (empty slice for non-adaptive laws).
     fn theta_hat(&self) -> &[f64] {
         &[]
     }
     /// ‖dΘ̂/dt‖ of the last update.
     fn theta_hat_dot_norm(&self) -> f64 {
+        0.0
+    }
+    /// The law's Lyapunov function at its last update, given the true parameters Θ
+    /// (which only the caller knows): adaptive laws return
+    /// `½ sᵀM(q)s + ½ Θ̃ᵀΓ⁻¹Θ̃` (+ their task term). `None` for laws without one, or
+    /// before the first update. Not on the hot path: called after the torque is out.
+    fn lyapunov(&self, _theta: &[f64]) -> Option<f64> {
+        None
+    }
+    /// Γ's largest entry (0 for non-adaptive laws): `½ Θ̃ᵀΓ⁻¹Θ̃ ≤ V` then bounds
+    /// `‖Θ̃‖ ≤ √(2 Γ_max V)`.
+    fn gamma_max(&self) -> f64 {
         0.0
     }
 }

@@ -18,8 +18,8 @@ use shared::session::{self, Listen, Notif, Pub, Session, Sub};
 use shared::signals;
 
 use crate::build::{with_law, BuildOptions, LawVisitor};
-use crate::law::{ControlLaw, LawInput};
-use crate::tracking::{RunMeans, TrackingWindow};
+use crate::law::{Command, ControlLaw, LawInput};
+use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -235,6 +235,8 @@ where
     let mut run_id: u64 = 0;
     let mut update_errors: u64 = 0;
     let mut means = RunMeans::new(sc.run.rate_hz);
+    let theta_true: Vec<f64> = model.theta().iter().copied().collect();
+    let mut lyapunov = LyapunovWatch::new();
 
     let mut last_rx: u64 = 0;
     let mut exit_error: Option<HiloError> = None;
@@ -269,6 +271,7 @@ where
             }
             run_id = s.run_id;
             last = None;
+            begin_run(&mut law, &mut lyapunov, &s);
         }
         // The plant re-sends a state while it waits: answer it again, identically.
         if let Some(prev) = last {
@@ -290,10 +293,10 @@ where
 
         // The performance-critical part, and the only part the compute time covers.
         let c0 = now_ns();
-        let result = law.update(&input);
+        let result = law.update(&input, sc.run.dt());
         let c1 = now_ns();
-        let (tau, failed) = match result {
-            Ok(tau) => (tau, false),
+        let (tau, cmd) = match result {
+            Ok(cmd) => (cmd.tau, Some(cmd)),
             Err(e) => {
                 // No torque for this state. Say so explicitly with a NaN torque, which
                 // the plant rejects and covers with its fallback (silence would stall
@@ -305,7 +308,7 @@ where
                     );
                 }
                 update_errors += 1;
-                (Vec4::repeat(f64::NAN), true)
+                (Vec4::repeat(f64::NAN), None)
             }
         };
 
@@ -324,12 +327,13 @@ where
         last = Some(msg);
         cycles += 1;
         compute.record(c1 - c0);
-        if failed {
+        let Some(cmd) = cmd else {
             continue;
-        }
+        };
 
         // Telemetry (after the torque is out: never delays the plant).
-        fill_telemetry(&mut tel, &model, &law, &input, s.seq, c1 - c0);
+        fill_telemetry(&mut tel, &model, &law, &cmd, &input, s.seq, c1 - c0);
+        lyapunov.push(law.lyapunov(&theta_true), law.theta_hat(), &theta_true);
         let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
         tracking.push(&tel.joint_err, task_err);
         means.push(
@@ -349,7 +353,6 @@ where
         }
     }
 
-    let theta_true: Vec<f64> = model.theta().iter().copied().collect();
     let theta_hat: Vec<f64> = law.theta_hat().to_vec();
     let rel_err_final = if theta_hat.len() == theta_true.len() && !theta_hat.is_empty() {
         let num: f64 = theta_hat
@@ -376,6 +379,10 @@ where
             theta_hat_dot_norm_first_s: means.rate_first_s(),
             theta_hat_dot_norm_last_s: means.rate_last_s(),
             theta_hat_norm_max: means.theta_hat_norm_max(),
+            lyapunov_initial: lyapunov.initial(),
+            lyapunov_max_rise: lyapunov.max_rise(),
+            theta_tilde_norm_max: lyapunov.theta_tilde_norm_max(),
+            theta_tilde_bound: lyapunov.theta_tilde_bound(law.gamma_max()),
         },
         manipulability_mean: means.manipulability_mean(),
         update_errors,
@@ -398,10 +405,26 @@ where
     }
 }
 
+/// A new plant run (first state, or a restart): the law starts afresh at the run's
+/// first state (ros2_control's on_activate), and so does the Lyapunov oracle.
+fn begin_run<L: ControlLaw>(law: &mut L, lyapunov: &mut LyapunovWatch, s: &StateMsg) {
+    law.start(&LawInput {
+        t: s.t_sim,
+        q: Vec4::from(s.q),
+        qd: Vec4::from(s.qd),
+        f_ext: s.f_ext,
+    });
+    lyapunov.restart();
+}
+
+/// Telemetry of one cycle. An absent joint reference (task-space laws) is sent as NaN
+/// in every `q_des` and `joint_err` entry: "absent", never a fake 0 (the monitor and
+/// the summary show "–"/`null` for it).
 fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel: &mut TelemetryMsg,
     model: &R,
     law: &L,
+    cmd: &Command,
     x: &LawInput,
     seq: u64,
     compute_ns: u64,
@@ -412,13 +435,13 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel.seq = seq;
     tel.t_sim = x.t;
     tel.compute_ns = compute_ns;
-    let qd = law.q_des();
-    let e = qd - x.q;
+    let absent = Vec4::repeat(f64::NAN);
+    let qd = cmd.q_des.unwrap_or(absent);
     tel.q_des = qd.into();
-    tel.joint_err = e.into();
+    tel.joint_err = (qd - x.q).into();
     let xe = model.forward_kinematics(&x.q);
     // Task-space laws say what they aim at; for joint-space laws it is h(q_d).
-    let xd = law.x_des().unwrap_or_else(|| {
+    let xd = cmd.x_des.unwrap_or_else(|| {
         let h = model.forward_kinematics(&qd);
         std::array::from_fn(|i| if i < TD { h[i] } else { 0.0 })
     });

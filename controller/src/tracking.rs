@@ -34,10 +34,18 @@ impl TrackingWindow {
         }
     }
 
+    /// One cycle's errors. A NaN in `joint_err` means the law has no joint reference
+    /// (the telemetry convention): the joint figures of a window holding such a cycle
+    /// are NaN (`null` in the summary), never 0.
     #[inline]
     pub fn push(&mut self, joint_err: &[f64; 4], task_err_norm: f64) {
         let joint_sq: f64 = joint_err.iter().map(|e| e * e).sum();
-        let joint_max = joint_err.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        // f64::max drops NaN, so carry "absent" through explicitly.
+        let joint_max = if joint_sq.is_nan() {
+            f64::NAN
+        } else {
+            joint_err.iter().fold(0.0f64, |m, e| m.max(e.abs()))
+        };
         self.buf[self.head] = Sample {
             joint_sq,
             joint_max,
@@ -63,7 +71,11 @@ impl TrackingWindow {
         for i in 0..n {
             let s = &self.buf[(self.head + cap - 1 - i) % cap];
             js += s.joint_sq;
-            jm = jm.max(s.joint_max);
+            jm = if s.joint_max.is_nan() || jm.is_nan() {
+                f64::NAN
+            } else {
+                jm.max(s.joint_max)
+            };
             ts += s.task_sq;
         }
         Tracking {
@@ -136,9 +148,114 @@ impl RunMeans {
     }
 }
 
+/// The Lyapunov oracle: follows V over a run and keeps its largest relative rise
+/// and the largest ‖Θ̃‖ (for the bound V implies). No allocation after `new`.
+#[derive(Clone, Debug, Default)]
+pub struct LyapunovWatch {
+    v0: Option<f64>,
+    v_min: f64,
+    max_rise: f64,
+    theta_tilde_max: f64,
+}
+
+impl LyapunovWatch {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A new run: forget the last one's V.
+    pub fn restart(&mut self) {
+        *self = Self::default();
+    }
+
+    /// V at this cycle (`None`: the law has none) and Θ̂ against the true Θ.
+    #[inline]
+    pub fn push(&mut self, v: Option<f64>, theta_hat: &[f64], theta: &[f64]) {
+        let Some(v) = v.filter(|v| v.is_finite()) else {
+            return;
+        };
+        match self.v0 {
+            None => {
+                self.v0 = Some(v);
+                self.v_min = v;
+            }
+            Some(_) => {
+                if self.v_min > 0.0 {
+                    self.max_rise = self.max_rise.max((v - self.v_min) / self.v_min);
+                }
+                self.v_min = self.v_min.min(v);
+            }
+        }
+        if theta_hat.len() == theta.len() {
+            let d = theta_hat
+                .iter()
+                .zip(theta)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            self.theta_tilde_max = self.theta_tilde_max.max(d);
+        }
+    }
+
+    /// V at the first cycle (None if the law has no V).
+    pub fn initial(&self) -> Option<f64> {
+        self.v0
+    }
+    /// `max_k (V_k − min_{j≤k} V_j) / min_{j≤k} V_j` (None if the law has no V).
+    pub fn max_rise(&self) -> Option<f64> {
+        self.v0.map(|_| self.max_rise)
+    }
+    pub fn theta_tilde_norm_max(&self) -> Option<f64> {
+        self.v0.map(|_| self.theta_tilde_max)
+    }
+    /// `√(2 Γ_max V(0))`: `½Θ̃ᵀΓ⁻¹Θ̃ ≥ ‖Θ̃‖²/(2Γ_max)` and V never exceeds V(0).
+    pub fn theta_tilde_bound(&self, gamma_max: f64) -> Option<f64> {
+        self.v0.map(|v0| (2.0 * gamma_max * v0).sqrt())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A V that only falls has rise 0; one bump of 10 % over the running minimum (not
+    /// over V(0)) reads 0.1.
+    #[test]
+    fn lyapunov_rise_is_measured_against_the_running_minimum() {
+        let mut w = LyapunovWatch::new();
+        for k in 0..100 {
+            w.push(Some(10.0 - 0.05 * k as f64), &[1.0], &[1.0]);
+        }
+        assert_eq!(w.max_rise(), Some(0.0));
+        // Minimum so far 5.05; a rise to 5.555 is +10 %.
+        w.push(Some(5.05 * 1.1), &[1.0, 2.0], &[1.0, 0.0]);
+        assert!((w.max_rise().unwrap() - 0.1).abs() < 1e-12);
+        assert_eq!(w.initial(), Some(10.0));
+        assert!((w.theta_tilde_norm_max().unwrap() - 2.0).abs() < 1e-12);
+        assert!((w.theta_tilde_bound(0.5).unwrap() - 10f64.sqrt()).abs() < 1e-12);
+        let mut none = LyapunovWatch::new();
+        none.push(None, &[], &[]);
+        assert_eq!(none.max_rise(), None);
+    }
+
+    /// A cycle without a joint reference makes the window's joint figures absent.
+    #[test]
+    fn absent_joint_reference_reads_nan_not_zero() {
+        let mut w = TrackingWindow::new(100.0, 2.0);
+        for _ in 0..10 {
+            w.push(&[f64::NAN; 4], 0.01);
+        }
+        let s = w.summary();
+        assert!(
+            s.rms_joint_rad.is_nan() && s.max_joint_rad.is_nan(),
+            "{s:?}"
+        );
+        assert!((s.rms_task_m - 0.01).abs() < 1e-12);
+        let json = serde_json::to_value(&s).unwrap();
+        assert!(json["rms_joint_rad"].is_null());
+        let back: shared::report::Tracking = serde_json::from_value(json).unwrap();
+        assert!(back.rms_joint_rad.is_nan());
+    }
 
     #[test]
     fn window_covers_the_last_two_seconds_only() {

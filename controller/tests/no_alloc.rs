@@ -1,4 +1,4 @@
-//! Every law's `update()` allocates nothing, and answers non-finite input with an
+//! Every law's `start()` and `update()` allocate nothing, and answers non-finite input with an
 //! error (never a panic), leaving its state as it was.
 
 mod common;
@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use controller::build::{with_law, BuildOptions, LawVisitor};
-use controller::law::{ControlError, ControlLaw, LawInput};
+use controller::law::{Command, ControlError, ControlLaw, LawInput};
 use shared::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
 
@@ -81,10 +81,15 @@ impl LawVisitor for CountAllocs {
         let mut sink = 0.0;
         COUNT_HERE.with(|c| c.set(true));
         let before = ALLOCS.load(Ordering::Relaxed);
-        for x in &inputs {
-            // The first update included: configure time is over once the law exists.
-            if let Ok(tau) = law.update(x) {
-                sink += tau[0];
+        // The first start and update included: configure time is over once the law
+        // exists. A restart halfway (a new plant run) is counted too.
+        law.start(&inputs[0]);
+        for (k, x) in inputs.iter().enumerate() {
+            if k == 1000 {
+                law.start(x);
+            }
+            if let Ok(cmd) = law.update(x, 1e-3) {
+                sink += cmd.tau[0];
             }
             sink += law.theta_hat_dot_norm();
         }
@@ -107,7 +112,10 @@ fn no_update_allocates() {
                 CountAllocs { sc: sc.clone() },
             )
             .unwrap();
-            assert_eq!(n, 0, "{name}: update() allocated {n} times in 2000 calls");
+            assert_eq!(
+                n, 0,
+                "{name}: start()/update() allocated {n} times in 2 + 2000 calls"
+            );
         }
     }
     // The counter works: an allocation on this thread is seen.
@@ -138,14 +146,19 @@ impl LawVisitor for BadInput {
             sc: Scenario,
         }
         impl LawVisitor for Twin {
-            type Out = Vec<Vec4>;
-            fn visit<R, L, const TD: usize, const NP: usize>(self, _m: R, mut law: L) -> Vec<Vec4>
+            type Out = Vec<Command>;
+            fn visit<R, L, const TD: usize, const NP: usize>(
+                self,
+                _m: R,
+                mut law: L,
+            ) -> Vec<Command>
             where
                 R: RobotModel<TD, NP> + Clone,
                 L: ControlLaw,
             {
+                law.start(&input(&self.sc, 0));
                 (0..300)
-                    .map(|k| law.update(&input(&self.sc, k)).unwrap())
+                    .map(|k| law.update(&input(&self.sc, k), 1e-3).unwrap())
                     .collect()
             }
         }
@@ -158,6 +171,7 @@ impl LawVisitor for BadInput {
         )
         .unwrap();
         let bad_values = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        law.start(&input(&self.sc, 0));
         for k in 0..300 {
             let good = input(&self.sc, k);
             let v = bad_values[k % 3];
@@ -169,14 +183,14 @@ impl LawVisitor for BadInput {
                 _ => bad.f_ext[k % 3] = v,
             }
             assert_eq!(
-                law.update(&bad),
+                law.update(&bad, 1e-3),
                 Err(ControlError::NonFiniteInput),
                 "{}: k={k}",
                 self.sc.name
             );
-            let tau = law.update(&good).unwrap();
+            let cmd = law.update(&good, 1e-3).unwrap();
             assert_eq!(
-                tau, clean[k],
+                cmd, clean[k],
                 "{}: state changed by bad input at k={k}",
                 self.sc.name
             );

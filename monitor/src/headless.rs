@@ -106,11 +106,14 @@ pub fn status_line(m: &Model, now: u64) -> String {
         .ctrl_stats
         .map(|c| Summary::from(c.hist[stat::COMPUTE]))
         .unwrap_or_else(|| m.compute.cum.summary());
-    let err = m.tel.map_or(f64::NAN, |t| {
-        t.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt()
-    });
+    // No telemetry yet, or NaN (the law has no joint reference): "–".
+    let err = m
+        .tel
+        .map(|t| t.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt())
+        .filter(|e| !e.is_nan())
+        .map_or_else(|| "–".to_string(), |e| format!("{e:.2e}"));
     format!(
-        "{robot} t={:.2}s cycles={done}{} misses={} fallback={}{} rtt p50/p99={}/{} compute p50/p99={}/{} |e|={err:.2e} rad lost={} (plant seen {} ago, controller {} ago)",
+        "{robot} t={:.2}s cycles={done}{} misses={} fallback={}{} rtt p50/p99={}/{} compute p50/p99={}/{} |e|={err} rad lost={} (plant seen {} ago, controller {} ago)",
         s.t_sim,
         if planned > 0 { format!("/{planned}") } else { String::new() },
         m.misses(),

@@ -233,7 +233,11 @@ impl Model {
         if n > 0 {
             self.theta_dot.push(t.t_sim, t.theta_hat_dot_norm);
         }
-        self.joint_err.push(t.t_sim, norm(&t.joint_err));
+        // NaN: the law has no joint reference; an absent point, not a 0.
+        let je = norm(&t.joint_err);
+        if !je.is_nan() {
+            self.joint_err.push(t.t_sim, je);
+        }
         let td = (t.task_dim as usize).min(3);
         if td > 0 {
             self.task_err.push(t.t_sim, norm(&t.task_err[..td]));

@@ -325,9 +325,21 @@ fn tracking_line(m: &Model) -> Line<'static> {
     let task: f64 = t.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
     let joint: f64 = t.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt();
     Line::raw(format!(
-        "tracking: ‖q_d−q‖ {joint:.2e} rad  ‖x_d−x‖ {task:.2e} m  w {:.3}  ‖Θ̂̇‖ {:.2e}",
-        t.manipulability, t.theta_hat_dot_norm
+        "tracking: ‖q_d−q‖ {} rad  ‖x_d−x‖ {task:.2e} m  w {:.3}  ‖Θ̂̇‖ {:.2e}",
+        dash_if_absent(joint, 2),
+        t.manipulability,
+        t.theta_hat_dot_norm
     ))
+}
+
+/// `v` in scientific notation, or "–" when absent: NaN in the telemetry's `q_des` /
+/// `joint_err` means the law has no joint reference (task-space laws).
+fn dash_if_absent(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        "–".into()
+    } else {
+        format!("{v:.digits$e}")
+    }
 }
 
 fn render_full(f: &mut Frame, m: &Model, now: u64, area: Rect) {
@@ -366,7 +378,7 @@ fn render_full(f: &mut Frame, m: &Model, now: u64, area: Rect) {
         let te = m.task_err.last().map_or(f64::NAN, |p| p.1);
         f.render_widget(
             chart(
-                format!(" ‖q_d − q‖ = {je:.3e} rad "),
+                format!(" ‖q_d − q‖ = {} rad ", dash_if_absent(je, 3)),
                 &m.joint_err,
                 Color::Cyan,
             ),

@@ -57,9 +57,12 @@ pub struct PlantReport {
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Tracking {
-    /// √(mean ‖q_d − q‖²) over the window, rad.
+    /// √(mean ‖q_d − q‖²) over the window, rad. NaN (`null` in JSON) when the law has
+    /// no joint reference (task-space laws): absent, not 0.
+    #[serde(deserialize_with = "nan_as_null::scalar")]
     pub rms_joint_rad: f64,
-    /// max |q_d,i − q_i| over the window, rad.
+    /// max |q_d,i − q_i| over the window, rad (NaN/`null` as above).
+    #[serde(deserialize_with = "nan_as_null::scalar")]
     pub max_joint_rad: f64,
     /// √(mean ‖x_d − x‖²) over the window, m.
     pub rms_task_m: f64,
@@ -84,6 +87,21 @@ pub struct Estimates {
     /// Largest ‖Θ̂‖ seen during the run (boundedness of the estimate).
     #[serde(default)]
     pub theta_hat_norm_max: f64,
+    /// The law's Lyapunov function V (`½sᵀMs + ½Θ̃ᵀΓ⁻¹Θ̃` [+ `½k_x eᵀe`]) at the first
+    /// update of the run; `null` for laws without one.
+    #[serde(default)]
+    pub lyapunov_initial: Option<f64>,
+    /// Largest relative rise of V over the run, `max_k (V_k − min_{j≤k} V_j) / min_{j≤k} V_j`:
+    /// 0 for a V that never increases (its derivative is ≤ 0 in continuous time, so
+    /// what remains is the discretisation).
+    #[serde(default)]
+    pub lyapunov_max_rise: Option<f64>,
+    /// Largest ‖Θ̂ − Θ‖ seen during the run.
+    #[serde(default)]
+    pub theta_tilde_norm_max: Option<f64>,
+    /// The bound V implies: `½Θ̃ᵀΓ⁻¹Θ̃ ≤ V ≤ V(0)` gives `‖Θ̃‖ ≤ √(2 Γ_max V(0))`.
+    #[serde(default)]
+    pub theta_tilde_bound: Option<f64>,
 }
 
 /// Manipulability `w = √det(J Jᵀ)` over a run (seed 001 eq. 5).
@@ -182,6 +200,13 @@ pub mod nan_as_null {
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 4], D::Error> {
         let v: [Option<f64>; 4] = Deserialize::deserialize(d)?;
         Ok(v.map(|x| x.unwrap_or(f64::NAN)))
+    }
+
+    /// One number, `null` read as NaN (an absent figure, e.g. a joint error of a law
+    /// without a joint reference).
+    pub fn scalar<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        let v: Option<f64> = Deserialize::deserialize(d)?;
+        Ok(v.unwrap_or(f64::NAN))
     }
 }
 

@@ -115,6 +115,45 @@ pub struct ReferenceModel {
     pub stiffness: f64,
 }
 
+/// fl-pd's model terms (`degrade`): the full law, or a degraded one for checking that
+/// the scenario's expectations notice a broken controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FlPdForm {
+    /// `τ = M(q)(q̈_d + K_P e + K_D ė) + C(q, q̇) q̇ + G(q)` (seed 001 eq. 13).
+    #[default]
+    Full,
+    /// `degrade = "no-inertia"`: M and C dropped, `τ = K_P e + K_D ė + G(q)` (PD +
+    /// gravity compensation).
+    NoInertia,
+}
+
+/// Adaptive task: the task-space term added to τ (`task_term`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum TaskTerm {
+    /// `k_x Jᵀe` (`kx`; the default, keeps the Lyapunov argument).
+    #[default]
+    Kx,
+    /// The seed's `Jᵀτ̄`, `τ̄ = K_r r − K_J ė`, `r = −λe + Jq̇` (seed 001 eq. 2), with the
+    /// sign that follows from the seed's overall sign of τ (`τ += −Jᵀτ̄`: the seed
+    /// writes `τ = −YΘ̂ + Ks + Jᵀτ̄`, the negative of the torque `YΘ̂ − Ks` its eq. 3
+    /// needs). `task_term = "seed"`.
+    Seed { kr: f64, kj: f64 },
+    /// The same term with the sign as printed next to the corrected `YΘ̂ − Ks`
+    /// (`τ += +Jᵀτ̄`). `task_term = "seed-as-printed"`.
+    SeedAsPrinted { kr: f64, kj: f64 },
+}
+
+/// Impedance: which law (`form`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum ImpedanceForm {
+    /// The form of docs/control.md (tip follows the reference model exactly).
+    #[default]
+    Standard,
+    /// Seed 001 eq. 11 read literally (J⁻¹ as J⁺, `JJ⁻¹ = JJ⁺ = I`), with its λ₂.
+    /// `form = "seed-eq11"`, `lambda2`.
+    SeedEq11 { lambda2: f64 },
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControllerConfig {
     pub kind: ControllerKind,
@@ -135,6 +174,12 @@ pub struct ControllerConfig {
     pub adaptation: Option<AdaptationConfig>,
     /// Impedance only.
     pub reference_model: Option<ReferenceModel>,
+    /// fl-pd only: `degrade` (default: the full law).
+    pub fl_pd_form: FlPdForm,
+    /// Adaptive task only: `task_term`, `kr`, `kj` (default `k_x Jᵀe`).
+    pub task_term: TaskTerm,
+    /// Impedance only: `form`, `lambda2` (default: the standard form).
+    pub impedance_form: ImpedanceForm,
 }
 
 /// External end-effector force the plant applies (as `Jᵀ f`) and reports, N.
@@ -549,6 +594,9 @@ fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig
         compare_without_subtask: false,
         adaptation: None,
         reference_model: None,
+        fl_pd_form: FlPdForm::Full,
+        task_term: TaskTerm::Kx,
+        impedance_form: ImpedanceForm::Standard,
     };
     let positive4 = |f: &mut Fields, key: &str, default: [f64; 4]| -> Result<[f64; 4]> {
         let v = f.arr_or_scalar::<4>(key, default)?;
@@ -569,6 +617,19 @@ fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig
             c.ks = positive4(f, "ks", c.ks)?;
             c.lambda = f.positive_or("lambda", c.lambda)?;
         }
+    }
+    // fl-pd: `degrade = "no-inertia"` (PD + gravity), for degraded-law checks.
+    if kind == ControllerKind::FlPd {
+        c.fl_pd_form = match f.str_opt("degrade")? {
+            None => FlPdForm::Full,
+            Some("no-inertia") => FlPdForm::NoInertia,
+            Some(other) => {
+                return Err(f.err(
+                    "degrade",
+                    format!("unknown degraded form `{other}` (known: no-inertia)"),
+                ))
+            }
+        };
     }
     if kind == ControllerKind::AdaptiveTask {
         c.kx = f.f64_or("kx", 0.0)?;
@@ -596,6 +657,27 @@ fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig
                 return Err(f.err("subtask_gain", format!("must be ≥ 0, got {gain}")));
             }
         }
+        // The seed's task term (seed 001 eq. 2) as an option.
+        let seed_gains = |f: &mut Fields| -> Result<(f64, f64)> {
+            Ok((f.positive_or("kr", 10.0)?, f.positive_or("kj", 10.0)?))
+        };
+        c.task_term = match f.str_opt("task_term")? {
+            None | Some("kx") => TaskTerm::Kx,
+            Some("seed") => {
+                let (kr, kj) = seed_gains(f)?;
+                TaskTerm::Seed { kr, kj }
+            }
+            Some("seed-as-printed") => {
+                let (kr, kj) = seed_gains(f)?;
+                TaskTerm::SeedAsPrinted { kr, kj }
+            }
+            Some(other) => {
+                return Err(f.err(
+                    "task_term",
+                    format!("unknown task term `{other}` (known: kx, seed, seed-as-printed)"),
+                ))
+            }
+        };
         c.compare_without_subtask = f.bool_or("compare_without_subtask", false)?;
         if c.compare_without_subtask && c.subtask == SubTask::None {
             return Err(f.err(
@@ -606,10 +688,12 @@ fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig
     }
     if kind.is_adaptive() {
         let gamma = vec_or_scalar(f, "gamma", n_params, 1.0)?;
-        if let Some(i) = gamma.iter().position(|g| *g <= 0.0) {
+        // Γ = 0 (adaptation off) is allowed: the degraded-law check of an adaptive
+        // scenario. Γ < 0 makes the estimate run away.
+        if let Some(i) = gamma.iter().position(|g| *g < 0.0) {
             return Err(f.err(
                 &format!("gamma[{i}]"),
-                format!("gain must be > 0, got {}", gamma[i]),
+                format!("gain must be ≥ 0, got {}", gamma[i]),
             ));
         }
         let theta_hat0 = match (f.has("theta_hat0"), f.has("theta_hat0_fraction")) {
@@ -639,6 +723,19 @@ fn controller_config(f: &mut Fields, n_params: usize) -> Result<ControllerConfig
             damping,
             stiffness,
         });
+        // The literal eq. 11 as an option.
+        c.impedance_form = match f.str_opt("form")? {
+            None | Some("standard") => ImpedanceForm::Standard,
+            Some("seed-eq11") => ImpedanceForm::SeedEq11 {
+                lambda2: f.positive_or("lambda2", 1.0)?,
+            },
+            Some(other) => {
+                return Err(f.err(
+                    "form",
+                    format!("unknown impedance form `{other}` (known: standard, seed-eq11)"),
+                ))
+            }
+        };
     }
     Ok(c)
 }
@@ -940,8 +1037,8 @@ mod tests {
                 "field `controller.gamma`: expected 14 values",
             ),
             (
-                "[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1]",
-                "field `controller.gamma[7]`: gain must be > 0",
+                "[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 1, 1, 1, 1, 1, 1, -1, 1, 1, 1, 1, 1, 1]",
+                "field `controller.gamma[7]`: gain must be ≥ 0",
             ),
             (
                 "[controller]\nkind = \"adaptive-joint\"\ntheta_hat0 = 1\ntheta_hat0_fraction = 0.9",

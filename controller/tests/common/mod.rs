@@ -60,25 +60,39 @@ impl LawVisitor for Run {
         let (mut r_first, mut n_first, mut r_last, mut n_last) = (0.0, 0u64, 0.0, 0u64);
         let mut w_sum = 0.0;
         let mut tau = Vec4::zeros();
+        law.start(&LawInput {
+            t: 0.0,
+            q,
+            qd,
+            f_ext: (self.force)(0.0),
+        });
+        let mut q_des: Option<Vec4> = None;
+        let mut x_des: Option<[f64; 3]> = None;
         for k in 0..n {
             let t = k as f64 * dt;
             let f = (self.force)(t);
             let input = LawInput { t, q, qd, f_ext: f };
-            match law.update(&input) {
-                Ok(v) => tau = v,
+            match law.update(&input, dt) {
+                Ok(c) => {
+                    tau = c.tau;
+                    q_des = c.q_des;
+                    x_des = c.x_des;
+                }
                 Err(_) => out.errors += 1,
             }
             out.max_tau = out.max_tau.max(tau.amax());
             let x = model.forward_kinematics(&q);
-            let xd = match law.x_des() {
-                Some(v) => v,
-                None => {
-                    let h = model.forward_kinematics(&law.q_des());
+            let xd = match (x_des, q_des) {
+                (Some(v), _) => v,
+                (None, Some(qr)) => {
+                    let h = model.forward_kinematics(&qr);
                     std::array::from_fn(|i| if i < TD { h[i] } else { 0.0 })
                 }
+                (None, None) => [f64::NAN; 3],
             };
             let te: f64 = (0..TD).map(|i| (xd[i] - x[i]).powi(2)).sum::<f64>().sqrt();
-            let je = (law.q_des() - q).norm();
+            // No joint reference (task-space laws): absent, NaN.
+            let je = q_des.map_or(f64::NAN, |qr| (qr - q).norm());
             if k >= n.saturating_sub(win) {
                 js += je * je;
                 ts += te * te;

@@ -11,6 +11,7 @@ use nalgebra::{SMatrix, SVector};
 
 pub mod planar4;
 pub mod quanser4;
+pub mod quanser4_bc;
 
 pub use planar4::Planar4;
 pub use quanser4::Quanser4;
