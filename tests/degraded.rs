@@ -69,10 +69,12 @@ fn run_text(tag: &str, text: &str) -> (Option<i32>, serde_json::Value, String) {
 /// `must_fail` (the figure the degradation is about, not an incidental one).
 fn check(name: &str, key: &str, value: &str, must_fail: &str) {
     let text = std::fs::read_to_string(root().join(format!("scenarios/{name}.toml"))).unwrap();
-    let (code, good, out) = run_text(&format!("{name}-ok"), &text);
+    // Session names have at most 32 characters: a short tag.
+    let short: String = name.chars().filter(|c| *c != '-').take(10).collect();
+    let (code, good, out) = run_text(&format!("{short}-ok"), &text);
     assert_eq!(code, Some(0), "{name} with its law must pass:\n{out}");
     let degraded = with_controller_key(&text, key, value);
-    let (code, bad, out) = run_text(&format!("{name}-bad"), &degraded);
+    let (code, bad, out) = run_text(&format!("{short}-bad"), &degraded);
     assert_eq!(
         code,
         Some(3),
