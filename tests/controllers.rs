@@ -74,12 +74,33 @@ fn check_adaptive_task(name: &str) {
         "{name}: task RMS {rms:.3e} m over the last {window} s; ‖dΘ̂/dt‖ {r0:.3e} → {r1:.3e}; max ‖Θ̂‖ {th_max:.3} (‖Θ‖ {th_true:.3})"
     );
     assert!((window - 2.0).abs() < 1e-9);
-    assert!(rms > 0.0 && rms <= 1e-3, "task RMS {rms} m");
+    // The scenario's own bound (between the law's ≈ 2e-4 m and Γ = 0's ≈ 2e-3 m).
+    let bound = if name.ends_with("type1") {
+        7e-4
+    } else {
+        5.5e-4
+    };
+    assert!(rms > 0.0 && rms <= bound, "task RMS {rms} m > {bound}");
     assert!(r1 <= 0.1 * r0, "‖dΘ̂/dt‖ last second {r1} vs first {r0}");
     assert!(
         th_max.is_finite() && th_max < 10.0 * th_true,
         "Θ̂ unbounded: {th_max}"
     );
+    // A task-space law has no joint reference: its joint error is absent (null), not 0.
+    assert!(
+        v["tracking"]["rms_joint_rad"].is_null(),
+        "{}",
+        v["tracking"]
+    );
+    // The Lyapunov oracle: V never rises; ‖Θ̃‖ stays within what V(0) allows.
+    let rise = f(&v, &["estimates", "lyapunov_max_rise"]);
+    let tt = f(&v, &["estimates", "theta_tilde_norm_max"]);
+    let tt_bound = f(&v, &["estimates", "theta_tilde_bound"]);
+    eprintln!(
+        "{name}: Lyapunov largest relative rise {rise:.3e}; ‖Θ̃‖ ≤ {tt:.3} (bound {tt_bound:.3})"
+    );
+    assert!(rise <= 1e-6, "V rose by {rise}");
+    assert!(tt > 0.0 && tt <= tt_bound, "‖Θ̃‖ {tt} vs bound {tt_bound}");
 }
 
 #[test]
@@ -101,6 +122,9 @@ fn adaptive_joint_tracks_with_settling_estimates() {
     eprintln!("adaptive-joint: joint RMS {rms:.3e} rad; ‖dΘ̂/dt‖ {r0:.3e} → {r1:.3e}");
     assert!(rms > 0.0 && rms <= 1e-3, "joint RMS {rms} rad");
     assert!(r1 <= 0.1 * r0, "‖dΘ̂/dt‖ last second {r1} vs first {r0}");
+    let rise = f(&v, &["estimates", "lyapunov_max_rise"]);
+    eprintln!("adaptive-joint: Lyapunov largest relative rise {rise:.3e}");
+    assert!(rise <= 1e-6, "V rose by {rise}");
 }
 
 #[test]
@@ -172,6 +196,8 @@ fn quanser_fl_pd_and_adaptive_track() {
         let v = run_scenario(&name[..9], name);
         let rms = f(&v, &["tracking", "rms_joint_rad"]);
         eprintln!("{name}: joint RMS {rms:.3e} rad over the last 2 s");
-        assert!(rms > 0.0 && rms <= 1e-3, "{name}: joint RMS {rms} rad");
+        // The scenarios' own bounds (between the law's figure and its degraded one's).
+        let bound = if name == "quanser-fl-pd" { 3e-4 } else { 1e-3 };
+        assert!(rms > 0.0 && rms <= bound, "{name}: joint RMS {rms} rad");
     }
 }

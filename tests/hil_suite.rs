@@ -143,7 +143,7 @@ fn a_broken_gain_makes_the_suite_fail_with_a_readable_reason() {
     );
     assert!(text.contains("1 passed, 1 failed"), "{text}");
     assert!(
-        text.contains("expectation failed: tracking.rms_joint_rad <= 1e-3 (measured"),
+        text.contains("expectation failed: tracking.rms_joint_rad <= 5e-5 (measured"),
         "{text}"
     );
     let xml = std::fs::read_to_string(&junit).unwrap();

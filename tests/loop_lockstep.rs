@@ -66,7 +66,9 @@ fn fl_pd_scenario_tracks_the_seed_trajectory() {
     let window = s["tracking"]["window_s"].as_f64().unwrap();
     eprintln!("fl-pd joint RMS error over the last {window} s: {rms:.3e} rad");
     assert!((window - 2.0).abs() < 1e-9, "window {window}");
-    assert!(rms <= 1e-3, "joint RMS error {rms} rad > 1e-3");
+    // Between the law's 9.0e-6 rad and PD + gravity's 7.7e-4 rad (×5.5 and ×15), as
+    // the scenario's [expect].
+    assert!(rms <= 5e-5, "joint RMS error {rms} rad > 5e-5");
     assert!(
         rms > 0.0,
         "an exactly zero error means nothing was measured"
