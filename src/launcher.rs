@@ -449,10 +449,22 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         },
         update_errors: ctrl.update_errors,
         expectations: Vec::new(),
+        redundancy: Default::default(),
     };
+    // The eq. 4 objective aᵀq at the end (from the plant's final q).
+    let objective = |q: &[f64; 4]| match &sc.controller.subtask {
+        shared::scenario::SubTask::Linear { a, .. } => {
+            Some(a.iter().zip(q).map(|(a, q)| a * q).sum::<f64>())
+        }
+        _ => None,
+    };
+    if !args.no_subtask {
+        summary.redundancy.subtask_objective_with = objective(&summary.final_q);
+    }
     if sc.controller.compare_without_subtask && !args.no_subtask && failure.is_none() {
         match compare_without_subtask(args, &common.session) {
-            Ok(mean) => {
+            Ok((mean, q_end)) => {
+                summary.redundancy.subtask_objective_without = objective(&q_end);
                 summary.manipulability.mean_with_subtask = Some(summary.manipulability.mean);
                 summary.manipulability.mean_without_subtask = Some(mean);
             }
@@ -530,8 +542,8 @@ fn check_expectations(sc: &shared::scenario::Scenario, summary: &mut RunSummary)
 }
 
 /// The manipulability experiment's second run: the same scenario with Ψ = 0, in its
-/// own session; returns its mean manipulability.
-fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
+/// own session; returns its mean manipulability and final q.
+fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 4])> {
     // Not the run's own folder name pattern (hilo-<session>-<pid>): that one is removed
     // by the run itself.
     let dir = std::env::temp_dir().join(format!("hilo-compare-{session}-{}", std::process::id()));
@@ -554,7 +566,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
     let s: Option<RunSummary> = read_report(&path).ok();
     let _ = std::fs::remove_dir_all(&dir);
     match s {
-        Some(s) if code == 0 => Ok(s.manipulability.mean),
+        Some(s) if code == 0 => Ok((s.manipulability.mean, s.final_q)),
         Some(s) => Err(HiloError::Io(
             s.failure.unwrap_or_else(|| format!("exit code {code}")),
         )),

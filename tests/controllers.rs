@@ -101,6 +101,22 @@ fn check_adaptive_task(name: &str) {
     );
     assert!(rise <= 1e-6, "V rose by {rise}");
     assert!(tt > 0.0 && tt <= tt_bound, "‖Θ̃‖ {tt} vs bound {tt_bound}");
+    // The eq. 4 objective aᵀq at the end, with and without the sub-task: `with` is aᵀq
+    // of the plant's final q, and the sub-task changed the null-space motion.
+    let a = [1.0, -2.0, -0.9, 1.4];
+    let q_end: Vec<f64> = (0..4).map(|i| v["final_q"][i].as_f64().unwrap()).collect();
+    let expected: f64 = a.iter().zip(&q_end).map(|(a, q)| a * q).sum();
+    let with = f(&v, &["redundancy", "subtask_objective_with"]);
+    let without = f(&v, &["redundancy", "subtask_objective_without"]);
+    eprintln!("{name}: aᵀq at the end {with:.4} with the sub-task, {without:.4} without");
+    assert!(
+        (with - expected).abs() < 1e-12,
+        "{with} vs aᵀq_end {expected}"
+    );
+    assert!(
+        (with - without).abs() > 0.01,
+        "the sub-task changed nothing"
+    );
 }
 
 #[test]

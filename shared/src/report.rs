@@ -114,6 +114,15 @@ pub struct Manipulability {
     pub mean_without_subtask: Option<f64>,
 }
 
+/// The eq. 4 sub-task's objective `aᵀq` at the end of the run (seed 001 eq. 4 drives
+/// it towards 0), with the sub-task and, in the comparison run, without it. `null`
+/// when the scenario has no eq. 4 sub-task (or no comparison run).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Redundancy {
+    pub subtask_objective_with: Option<f64>,
+    pub subtask_objective_without: Option<f64>,
+}
+
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct ControllerReport {
     pub controller: String,
@@ -177,6 +186,8 @@ pub struct RunSummary {
     pub estimates: Estimates,
     #[serde(default)]
     pub manipulability: Manipulability,
+    #[serde(default)]
+    pub redundancy: Redundancy,
     /// Cycles the controller's law refused (see `ControllerReport::update_errors`).
     #[serde(default)]
     pub update_errors: u64,
