@@ -87,6 +87,8 @@ pub struct TelemetryMsg {
     pub task_dim: u32,
     /// ‖dΘ̂/dt‖ (0 for non-adaptive controllers).
     pub theta_hat_dot_norm: f64,
+    /// NaN in `q_des` and `joint_err` means "absent": the law has no joint reference
+    /// (task-space laws). Readers show "–"/null, never 0.
     pub q_des: [f64; 4],
     pub joint_err: [f64; 4],
     pub x: [f64; 3],
