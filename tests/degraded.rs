@@ -1,7 +1,7 @@
 //! The expectations discriminate: every scenario's `[expect]` passes with its law and
 //! fails (exit 3) with a degraded one — fl-pd without M and C (PD + gravity), the
 //! adaptive laws with Γ = 0 (no adaptation), the manipulability experiment with a
-//! sub-task of gain 0. The degraded variant is the scenario file with one
+//! sub-task of gain 0, impedance as the seed's literal eq. 11. The degraded variant is the scenario file with one
 //! `[controller]` key overridden, nothing else changed.
 
 mod common;
@@ -150,6 +150,16 @@ fn adaptive_task_type1_fails_without_adaptation() {
 #[test]
 fn adaptive_task_type2_fails_without_adaptation() {
     check("adaptive-task-type2", "gamma", "0.0", "tracking.rms_task_m");
+}
+
+#[test]
+fn impedance_fails_with_the_literal_eq_11() {
+    check(
+        "impedance",
+        "form",
+        "\"seed-eq11\"",
+        "tracking.final_task_m",
+    );
 }
 
 #[test]
