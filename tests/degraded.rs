@@ -153,6 +153,16 @@ fn adaptive_task_type2_fails_without_adaptation() {
 }
 
 #[test]
+fn manipulability_from_table_21_start_fails_without_the_redundancy_term() {
+    check(
+        "manipulability-table21-start",
+        "subtask_gain",
+        "0.0",
+        "manipulability.mean_with_subtask",
+    );
+}
+
+#[test]
 fn impedance_fails_with_the_literal_eq_11() {
     check(
         "impedance",
