@@ -430,10 +430,25 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         },
         update_errors: ctrl.update_errors,
         expectations: Vec::new(),
+        redundancy: Default::default(),
     };
+    // The eq. 4 objective aᵀq at the end (from the plant's final q).
+    let objective = |q: &[f64; 4]| match &sc.controller {
+        shared::scenario::ControllerConfig::AdaptiveTask(a) => match a.subtask() {
+            shared::scenario::SubTask::Linear { a, .. } => {
+                Some(a.iter().zip(q).map(|(a, q)| a * q).sum::<f64>())
+            }
+            _ => None,
+        },
+        _ => None,
+    };
+    if !args.no_subtask {
+        summary.redundancy.subtask_objective_with = objective(&summary.plant.final_q);
+    }
     if sc.run.compare_without_subtask && !args.no_subtask && failure.is_none() {
         match compare_without_subtask(args, &common.session) {
-            Ok(mean) => {
+            Ok((mean, q_end)) => {
+                summary.redundancy.subtask_objective_without = objective(&q_end);
                 summary.manipulability.mean_with_subtask = Some(summary.manipulability.mean);
                 summary.manipulability.mean_without_subtask = Some(mean);
             }
@@ -511,8 +526,8 @@ fn check_expectations(sc: &shared::scenario::Scenario, summary: &mut RunSummary)
 }
 
 /// The manipulability experiment's second run: the same scenario with Ψ = 0, in its
-/// own session; returns its mean manipulability.
-fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
+/// own session; returns its mean manipulability and final q.
+fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 4])> {
     // Not the run's own folder name pattern (hilo-<session>-<pid>): that one is removed
     // by the run itself.
     let dir = std::env::temp_dir().join(format!("hilo-compare-{session}-{}", std::process::id()));
@@ -535,7 +550,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<f64> {
     let s: Option<RunSummary> = read_report(&path).ok();
     let _ = std::fs::remove_dir_all(&dir);
     match s {
-        Some(s) if code == 0 => Ok(s.manipulability.mean),
+        Some(s) if code == 0 => Ok((s.manipulability.mean, s.plant.final_q)),
         Some(s) => Err(HiloError::Io(
             s.failure.unwrap_or_else(|| format!("exit code {code}")),
         )),
@@ -579,9 +594,17 @@ fn print_summary(s: &RunSummary) {
         row("wake latency", &p.wake_latency_ns);
         row("period jitter", &p.period_jitter_ns);
     }
+    // NaN: the law has no joint reference (task-space laws): "–", not a number.
+    let absent = |v: f64| {
+        if v.is_nan() {
+            "–".to_string()
+        } else {
+            format!("{v:.3e}")
+        }
+    };
     println!(
-        "  tracking (last {:.1} s): joint RMS {:.3e} rad, max {:.3e} rad; task RMS {:.3e} m, final {:.3e} m",
-        s.tracking.window_s, s.tracking.rms_joint_rad, s.tracking.max_joint_rad, s.tracking.rms_task_m, s.tracking.final_task_m
+        "  tracking (last {:.1} s): joint RMS {} rad, max {} rad; task RMS {:.3e} m, final {:.3e} m",
+        s.tracking.window_s, absent(s.tracking.rms_joint_rad), absent(s.tracking.max_joint_rad), s.tracking.rms_task_m, s.tracking.final_task_m
     );
     if !s.estimates.theta_hat_final.is_empty() {
         println!(
@@ -590,6 +613,11 @@ fn print_summary(s: &RunSummary) {
             s.estimates.theta_hat_dot_norm_last_s,
             s.estimates.rel_err_final
         );
+        if let (Some(rise), Some(v0)) =
+            (s.estimates.lyapunov_max_rise, s.estimates.lyapunov_initial)
+        {
+            println!("  Lyapunov: V(0) {v0:.4e}, largest relative rise {rise:.3e}");
+        }
     }
     if let (Some(w), Some(w0)) = (
         s.manipulability.mean_with_subtask,

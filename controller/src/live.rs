@@ -20,8 +20,8 @@ use shared::scenario::Scenario;
 use shared::signals;
 
 use crate::build::{with_law, BuildOptions, LawVisitor};
-use crate::law::{ControlError, ControlLaw, LawInput};
-use crate::tracking::{RunMeans, TrackingWindow};
+use crate::law::{Command, ControlError, ControlLaw, LawInput};
+use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -192,16 +192,14 @@ fn next_state(ports: &Ports, sess: &Session, last_rx: u64) -> Result<Next> {
     }
 }
 
-/// The law's calls, in one place: `start` on a new plant run, `update` once a cycle.
-/// (The law has no `start` yet: a new run only re-bases what the loop keeps.)
-fn law_start<L: ControlLaw>(_law: &mut L, _input: &LawInput) {}
-
+/// The law's once-a-cycle call (`start` is in [`Controller::begin_run`]).
 #[inline]
 fn law_update<L: ControlLaw>(
     law: &mut L,
     input: &LawInput,
-) -> std::result::Result<Vec4, ControlError> {
-    law.update(input)
+    period: f64,
+) -> std::result::Result<Command, ControlError> {
+    law.update(input, period)
 }
 
 /// The law's input from a state whose joint count was checked.
@@ -251,6 +249,12 @@ struct Controller<R, L, const TD: usize, const NP: usize> {
     compute: LatencyHistogram,
     tracking: TrackingWindow,
     means: RunMeans,
+    /// The Lyapunov oracle (adaptive laws), restarted with the law on a new run.
+    lyapunov: LyapunovWatch,
+    /// The model's true Θ, for the oracle and the report.
+    theta_true: Vec<f64>,
+    /// Control period, s (the law's `update` argument).
+    period: f64,
     tel: TelemetryMsg,
     stats_msg: StatsMsg,
     cycles: u64,
@@ -266,6 +270,7 @@ where
     fn new(model: R, law: L, sc: &Scenario, sess: Session, ports: Ports) -> Self {
         let mut tel = TelemetryMsg::zeroed();
         tel.task_dim = TD as u32;
+        let theta_true: Vec<f64> = model.theta().iter().copied().collect();
         Controller {
             model,
             law,
@@ -276,6 +281,9 @@ where
             // The last 2 s (TrackingWindow falls back to the last half of a shorter run).
             tracking: TrackingWindow::new(sc.run.rate_hz, 2.0),
             means: RunMeans::new(sc.run.rate_hz),
+            lyapunov: LyapunovWatch::new(),
+            theta_true,
+            period: sc.run.dt(),
             tel,
             stats_msg: StatsMsg::zeroed(role::CONTROLLER),
             cycles: 0,
@@ -318,7 +326,7 @@ where
                         eprintln!("controller: a new plant run started; following it");
                     }
                     self.check_joints(&s)?;
-                    law_start(&mut self.law, &law_input(&s));
+                    self.begin_run(&s);
                     self.answer(&s, t_recv)?;
                 }
                 Event::Compute => {
@@ -327,6 +335,13 @@ where
                 }
             }
         }
+    }
+
+    /// A new plant run (first state, or a restart): the law starts afresh at the run's
+    /// first state (ros2_control's on_activate), and so does the Lyapunov oracle.
+    fn begin_run(&mut self, s: &StateMsg) {
+        self.law.start(&law_input(s));
+        self.lyapunov.restart();
     }
 
     /// A state for another robot (joint count) is a configuration error: say which.
@@ -355,10 +370,10 @@ where
         let input = law_input(s);
         // The performance-critical part, and the only part the compute time covers.
         let c0 = now_ns();
-        let result = law_update(&mut self.law, &input);
+        let result = law_update(&mut self.law, &input, self.period);
         let c1 = now_ns();
-        let tau = match result {
-            Ok(tau) => Some(tau),
+        let cmd = match result {
+            Ok(cmd) => Some(cmd),
             Err(e) => {
                 // No torque for this state. Say so explicitly with a NaN torque, which
                 // the plant rejects and covers with its fallback (silence would stall
@@ -376,27 +391,34 @@ where
         let mut msg = self.cycle.answer_for(s, t_recv);
         msg.t_compute_start_ns = c0;
         msg.t_compute_end_ns = c1;
-        msg.set_tau(tau.unwrap_or(Vec4::repeat(f64::NAN)).as_slice());
+        let tau = cmd.as_ref().map_or(Vec4::repeat(f64::NAN), |c| c.tau);
+        msg.set_tau(tau.as_slice());
         self.send_torque(&msg)?;
         self.cycle.sent(&msg);
         self.cycles += 1;
         self.compute.record(c1 - c0);
-        if tau.is_some() {
+        if let Some(cmd) = &cmd {
             // Telemetry after the torque is out: never delays the plant.
-            self.publish_telemetry(&input, s.seq, c1 - c0);
+            self.publish_telemetry(cmd, &input, s.seq, c1 - c0);
         }
         self.send_stats_now_and_then(c1);
         Ok(())
     }
 
-    fn publish_telemetry(&mut self, input: &LawInput, seq: u64, compute_ns: u64) {
+    fn publish_telemetry(&mut self, cmd: &Command, input: &LawInput, seq: u64, compute_ns: u64) {
         fill_telemetry(
             &mut self.tel,
             &self.model,
             &self.law,
+            cmd,
             input,
             seq,
             compute_ns,
+        );
+        self.lyapunov.push(
+            self.law.lyapunov(&self.theta_true),
+            self.law.theta_hat(),
+            &self.theta_true,
         );
         let tel = &self.tel;
         let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
@@ -422,7 +444,7 @@ where
     }
 
     fn report(&self) -> ControllerReport {
-        let theta_true: Vec<f64> = self.model.theta().iter().copied().collect();
+        let theta_true = self.theta_true.clone();
         let theta_hat: Vec<f64> = self.law.theta_hat().to_vec();
         let rel_err_final = relative_error(&theta_hat, &theta_true);
         ControllerReport {
@@ -438,6 +460,10 @@ where
                 theta_hat_dot_norm_first_s: self.means.rate_first_s(),
                 theta_hat_dot_norm_last_s: self.means.rate_last_s(),
                 theta_hat_norm_max: self.means.theta_hat_norm_max(),
+                lyapunov_initial: self.lyapunov.initial(),
+                lyapunov_max_rise: self.lyapunov.max_rise(),
+                theta_tilde_norm_max: self.lyapunov.theta_tilde_norm_max(),
+                theta_tilde_bound: self.lyapunov.theta_tilde_bound(self.law.gamma_max()),
             },
             manipulability_mean: self.means.manipulability_mean(),
             update_errors: self.update_errors,
@@ -477,10 +503,14 @@ fn relative_error(theta_hat: &[f64], theta_true: &[f64]) -> f64 {
     num / den
 }
 
+/// Telemetry of one cycle. An absent joint reference (task-space laws) is sent as NaN
+/// in every `q_des` and `joint_err` entry: "absent", never a fake 0 (the monitor and
+/// the summary show "–"/`null` for it).
 fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel: &mut TelemetryMsg,
     model: &R,
     law: &L,
+    cmd: &Command,
     x: &LawInput,
     seq: u64,
     compute_ns: u64,
@@ -491,12 +521,12 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel.seq = seq;
     tel.t_sim = x.t;
     tel.compute_ns = compute_ns;
-    let qd = law.q_des();
+    let qd = cmd.q_des.unwrap_or(Vec4::repeat(f64::NAN));
     let e = qd - x.q;
     tel.set_joints(qd.as_slice(), e.as_slice());
     let xe = model.forward_kinematics(&x.q);
     // Task-space laws say what they aim at; for joint-space laws it is h(q_d).
-    let xd = law.x_des().unwrap_or_else(|| {
+    let xd = cmd.x_des.unwrap_or_else(|| {
         let h = model.forward_kinematics(&qd);
         std::array::from_fn(|i| if i < TD { h[i] } else { 0.0 })
     });

@@ -17,7 +17,7 @@ pub enum ThetaHat0 {
 /// Adaptation law gains and initial estimate (adaptive controllers).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdaptationConfig {
-    /// Diagonal of Γ, one entry per parameter (all > 0).
+    /// Diagonal of Γ, one entry per parameter (all ≥ 0; 0 = adaptation off).
     pub gamma: Vec<f64>,
     pub theta_hat0: ThetaHat0,
 }
@@ -50,7 +50,9 @@ impl AdaptationFields<'_> {
             "controller.gamma",
             c,
         )?;
-        c.gains("controller.gamma", &gamma)?;
+        // Γ = 0 (adaptation off) is allowed: the degraded-law check of an adaptive
+        // scenario. Γ < 0 makes the estimate run away.
+        c.gains_non_negative("controller.gamma", &gamma)?;
         let theta_hat0 = match (self.theta_hat0, self.theta_hat0_fraction) {
             (Some(_), Some(_)) => {
                 return Err(c.err(

@@ -57,6 +57,18 @@ impl Check<'_> {
             None => Ok(()),
         }
     }
+    /// Gains that may be 0 (Γ = 0: adaptation off): finite and ≥ 0 each, named with
+    /// the index.
+    pub fn gains_non_negative(&self, field: &str, xs: &[f64]) -> Checked {
+        self.all_finite(field, xs)?;
+        match xs.iter().position(|g| *g < 0.0) {
+            Some(i) => Err(self.err(
+                &format!("{field}[{i}]"),
+                format!("gain must be ≥ 0, got {}", xs[i]),
+            )),
+            None => Ok(()),
+        }
+    }
     /// Finite numbers ≥ 0 each (e.g. a damping), named with the index.
     pub fn all_non_negative(&self, field: &str, xs: &[f64]) -> Checked {
         for (i, x) in xs.iter().enumerate() {

@@ -89,6 +89,9 @@ pub struct FlPdConfig {
     pub kp: [f64; 4],
     #[serde(default = "gains_20", deserialize_with = "per_joint")]
     pub kd: [f64; 4],
+    /// `degrade = "no-inertia"` (absent: the full law), for degraded-law checks.
+    #[serde(default)]
+    degrade: Option<DegradeKind>,
 }
 
 impl Default for FlPdConfig {
@@ -96,8 +99,84 @@ impl Default for FlPdConfig {
         FlPdConfig {
             kp: gains_100(),
             kd: gains_20(),
+            degrade: None,
         }
     }
+}
+
+/// The values of fl-pd's `degrade`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum DegradeKind {
+    NoInertia,
+}
+
+/// fl-pd's model terms (`degrade`): the full law, or a degraded one for checking that
+/// the scenario's expectations notice a broken controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FlPdForm {
+    /// `τ = M(q)(q̈_d + K_P e + K_D ė) + C(q, q̇) q̇ + G(q)` (seed 001 eq. 13).
+    #[default]
+    Full,
+    /// `degrade = "no-inertia"`: M and C dropped, `τ = K_P e + K_D ė + G(q)` (PD +
+    /// gravity compensation).
+    NoInertia,
+}
+
+impl FlPdConfig {
+    pub fn form(&self) -> FlPdForm {
+        match self.degrade {
+            None => FlPdForm::Full,
+            Some(DegradeKind::NoInertia) => FlPdForm::NoInertia,
+        }
+    }
+}
+
+/// Adaptive task: the task-space term added to τ (`task_term`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum TaskTerm {
+    /// `k_x Jᵀe` (`kx`; the default, keeps the Lyapunov argument).
+    #[default]
+    Kx,
+    /// The seed's `Jᵀτ̄`, `τ̄ = K_r r − K_J ė`, `r = −λe + Jq̇` (seed 001 eq. 2), with the
+    /// sign that follows from the seed's overall sign of τ (`τ += −Jᵀτ̄`: the seed
+    /// writes `τ = −YΘ̂ + Ks + Jᵀτ̄`, the negative of the torque `YΘ̂ − Ks` its eq. 3
+    /// needs). `task_term = "seed"`.
+    Seed { kr: f64, kj: f64 },
+    /// The same term with the sign as printed next to the corrected `YΘ̂ − Ks`
+    /// (`τ += +Jᵀτ̄`). `task_term = "seed-as-printed"`.
+    SeedAsPrinted { kr: f64, kj: f64 },
+}
+
+/// The values of adaptive-task's `task_term`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum TaskTermKind {
+    #[default]
+    Kx,
+    Seed,
+    SeedAsPrinted,
+}
+
+/// Impedance: which law (`form`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum ImpedanceForm {
+    /// The form of docs/control.md (tip follows the reference model exactly).
+    #[default]
+    Standard,
+    /// Seed 001 eq. 11 read literally (J⁻¹ as J⁺, `JJ⁻¹ = JJ⁺ = I`), with its λ₂.
+    /// `form = "seed-eq11"`, `lambda2`.
+    SeedEq11 { lambda2: f64 },
+}
+
+/// The values of impedance's `form`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+enum ImpedanceFormKind {
+    #[default]
+    #[serde(rename = "standard")]
+    Standard,
+    #[serde(rename = "seed-eq11")]
+    SeedEq11,
 }
 
 /// `adaptive-joint`: K_P, K_D of eq. 8 (Λ = K_D⁻¹ K_P) and the adaptation of eq. 9.
@@ -156,6 +235,14 @@ pub struct AdaptiveTaskConfig {
     theta_hat0: Option<crate::values::Values>,
     #[serde(default)]
     theta_hat0_fraction: Option<f64>,
+    /// `task_term`: `kx` (default), `seed` or `seed-as-printed` (the last two with
+    /// `kr`, `kj`, > 0, default 10 each).
+    #[serde(default)]
+    task_term: TaskTermKind,
+    #[serde(default)]
+    kr: Option<f64>,
+    #[serde(default)]
+    kj: Option<f64>,
     /// The old place of `run.compare_without_subtask` (still read; see `file.rs`).
     #[serde(default)]
     pub(crate) compare_without_subtask: Option<bool>,
@@ -178,6 +265,11 @@ pub struct ImpedanceConfig {
     pub model_damping: f64,
     #[serde(default = "model_stiffness")]
     pub model_stiffness: f64,
+    /// `form`: `standard` (default) or `seed-eq11` (with `lambda2`, > 0, default 1).
+    #[serde(default)]
+    form: ImpedanceFormKind,
+    #[serde(default)]
+    lambda2: Option<f64>,
 }
 
 fn model_mass() -> f64 {
@@ -224,10 +316,32 @@ impl AdaptiveTaskConfig {
         }
     }
 
+    /// The task-space term, with the seed term's default gains (10 each).
+    pub fn task_term(&self) -> TaskTerm {
+        let kr = self.kr.unwrap_or(10.0);
+        let kj = self.kj.unwrap_or(10.0);
+        match self.task_term {
+            TaskTermKind::Kx => TaskTerm::Kx,
+            TaskTermKind::Seed => TaskTerm::Seed { kr, kj },
+            TaskTermKind::SeedAsPrinted => TaskTerm::SeedAsPrinted { kr, kj },
+        }
+    }
+
     fn validate(&self, c: &Check) -> Checked {
         c.gains("controller.ks", &self.ks)?;
         c.positive("controller.lambda", self.lambda)?;
         c.non_negative("controller.kx", self.kx)?;
+        for (key, v) in [("controller.kr", self.kr), ("controller.kj", self.kj)] {
+            if let Some(v) = v {
+                if self.task_term == TaskTermKind::Kx {
+                    return Err(c.err(
+                        key,
+                        "is for `task_term = \"seed\"` or `\"seed-as-printed\"` only",
+                    ));
+                }
+                c.positive(key, v)?;
+            }
+        }
         if let Some(g) = self.subtask_gain {
             if self.subtask == SubTaskKind::None {
                 return Err(c.err(
@@ -256,9 +370,25 @@ impl ImpedanceConfig {
         }
     }
 
+    /// The law's form, with the literal eq. 11's default λ₂ = 1.
+    pub fn form(&self) -> ImpedanceForm {
+        match self.form {
+            ImpedanceFormKind::Standard => ImpedanceForm::Standard,
+            ImpedanceFormKind::SeedEq11 => ImpedanceForm::SeedEq11 {
+                lambda2: self.lambda2.unwrap_or(1.0),
+            },
+        }
+    }
+
     fn validate(&self, c: &Check) -> Checked {
         c.gains("controller.ks", &self.ks)?;
         c.positive("controller.lambda", self.lambda)?;
+        if let Some(l2) = self.lambda2 {
+            if self.form != ImpedanceFormKind::SeedEq11 {
+                return Err(c.err("controller.lambda2", "is for `form = \"seed-eq11\"` only"));
+            }
+            c.positive("controller.lambda2", l2)?;
+        }
         c.positive("controller.model_mass", self.model_mass)?;
         c.positive("controller.model_damping", self.model_damping)?;
         c.positive("controller.model_stiffness", self.model_stiffness)

@@ -18,6 +18,9 @@ pub(crate) const TAGGED: &[(&str, &str)] = &[
 const NOUNS: &[(&str, &str)] = &[
     ("robot.name", "robot"),
     ("controller.subtask", "sub-task"),
+    ("controller.degrade", "degraded form"),
+    ("controller.task_term", "task term"),
+    ("controller.form", "impedance form"),
     ("fallback.safe", "safe torque"),
 ];
 

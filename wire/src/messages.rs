@@ -142,6 +142,8 @@ pub struct TelemetryMsg {
     pub x: [f64; 3],
     pub x_des: [f64; 3],
     pub task_err: [f64; 3],
+    /// NaN in `q_des` and `joint_err` means "absent": the law has no joint reference
+    /// (task-space laws). Readers show "–"/null, never 0.
     pub q_des: [f64; MAX_JOINTS],
     pub joint_err: [f64; MAX_JOINTS],
     pub theta_hat: [f64; MAX_PARAMS],
