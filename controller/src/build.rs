@@ -5,7 +5,9 @@
 use shared::error::{HiloError, Result};
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
-use shared::scenario::{AdaptationConfig, ControllerConfig as Law, Scenario, TrajectoryConfig};
+use shared::scenario::{
+    AdaptationConfig, ControllerConfig as Law, FlPdForm, Scenario, TrajectoryConfig,
+};
 
 use crate::adaptive_joint::AdaptiveJoint;
 use crate::adaptive_task::AdaptiveTask;
@@ -35,7 +37,7 @@ pub trait LawVisitor {
     fn visit<R, L, const TD: usize, const NP: usize>(self, model: R, law: L) -> Self::Out
     where
         R: RobotModel<TD, NP> + Clone,
-        L: ControlLaw;
+        L: ControlLaw + Clone;
 }
 
 /// Build the scenario's law on its robot and hand both to `v`. The scenario's
@@ -49,6 +51,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             g.kp,
             g.kd,
             None,
+            g.form(),
             joint(),
             v,
         )),
@@ -57,6 +60,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             g.kp,
             g.kd,
             None,
+            g.form(),
             joint(),
             v,
         )),
@@ -67,6 +71,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
                 g.kp,
                 g.kd,
                 Some(&g.adaptation),
+                FlPdForm::Full,
                 joint(),
                 v,
             ))
@@ -78,6 +83,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
                 g.kp,
                 g.kd,
                 Some(&g.adaptation),
+                FlPdForm::Full,
                 joint(),
                 v,
             ))
@@ -89,7 +95,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
                 .ok_or_else(|| unsupported(sc))?;
             let subtask = SubTaskLaw::from_config(&c.subtask());
             let mut law =
-                AdaptiveTask::new(m.clone(), c.ks, c.lambda, c.kx, subtask, &c.adaptation, tr);
+                AdaptiveTask::new(m.clone(), c.ks, c.lambda, c.kx, subtask, &c.adaptation, tr)
+                    .with_task_term(c.task_term());
             law.set_subtask_enabled(opts.subtask);
             Ok(v.visit(m, law))
         }
@@ -98,7 +105,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let TrajectoryConfig::Point { x } = sc.trajectory else {
                 return Err(unsupported(sc));
             };
-            let law = Impedance::new(m.clone(), c.ks, c.lambda, &c.reference_model(), x);
+            let law = Impedance::new(m.clone(), c.ks, c.lambda, &c.reference_model(), x)
+                .with_form(c.form());
             Ok(v.visit(m, law))
         }
         (RobotParams::Quanser4(_), Law::AdaptiveTask(_) | Law::Impedance(_)) => {
@@ -120,12 +128,13 @@ fn unsupported(sc: &Scenario) -> HiloError {
 }
 
 /// The joint-space laws, which every robot supports: adaptive-joint when given its
-/// adaptation settings, fl-pd otherwise.
+/// adaptation settings, fl-pd (in `form`) otherwise.
 fn joint_space_law<V, R, const TD: usize, const NP: usize>(
     m: R,
     kp: [f64; 4],
     kd: [f64; 4],
     adaptation: Option<&AdaptationConfig>,
+    form: FlPdForm,
     joint: JointTrajectory,
     v: V,
 ) -> V::Out
@@ -135,6 +144,6 @@ where
 {
     match adaptation {
         Some(ad) => v.visit(m.clone(), AdaptiveJoint::new(m, kp, kd, ad, joint)),
-        None => v.visit(m.clone(), FlPd::new(m, kp, kd, joint)),
+        None => v.visit(m.clone(), FlPd::new(m, kp, kd, joint).with_form(form)),
     }
 }

@@ -14,7 +14,7 @@ pub use hilo_scenario::fallback::{FallbackConfig, SafeTorque};
 pub use hilo_scenario::force::{parse_force_csv, ExternalForce};
 pub use hilo_scenario::law::{
     AdaptiveJointConfig, AdaptiveTaskConfig, ControllerConfig, ControllerKind, FlPdConfig,
-    ImpedanceConfig, ReferenceModel, SubTask,
+    FlPdForm, ImpedanceConfig, ImpedanceForm, ReferenceModel, SubTask, TaskTerm,
 };
 pub use hilo_scenario::run::RunConfig;
 pub use hilo_scenario::trajectory::TrajectoryConfig;
@@ -191,8 +191,8 @@ mod tests {
                 "field `controller.gamma`: expected 14 values",
             ),
             (
-                "[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1]",
-                "field `controller.gamma[7]`: gain must be > 0",
+                "[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 1, 1, 1, 1, 1, 1, -1, 1, 1, 1, 1, 1, 1]",
+                "field `controller.gamma[7]`: gain must be ≥ 0",
             ),
             (
                 "[controller]\nkind = \"adaptive-joint\"\ntheta_hat0 = 1\ntheta_hat0_fraction = 0.9",
