@@ -316,4 +316,39 @@ mod tests {
             "t.toml: field `controller.kind`: unknown controller `magic` (known: fl-pd, adaptive-joint, adaptive-task, impedance)"
         );
     }
+
+    #[test]
+    fn law_options_and_their_unknown_values() {
+        use crate::law::{FlPdForm, ImpedanceForm, TaskTerm};
+        let f = parsed("[controller]\nkind = \"fl-pd\"\ndegrade = \"no-inertia\"").unwrap();
+        let ControllerConfig::FlPd(g) = &f.controller else {
+            panic!("fl-pd")
+        };
+        assert_eq!(g.form(), FlPdForm::NoInertia);
+        let e = parsed("[controller]\nkind = \"fl-pd\"\ndegrade = \"x\"").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `controller.degrade`: unknown degraded form `x` (known: no-inertia)"
+        );
+        let f = parsed("[controller]\nkind = \"adaptive-task\"\ntask_term = \"seed\"\nkr = 5\n[trajectory]\nkind = \"task-type1\"").unwrap();
+        let ControllerConfig::AdaptiveTask(a) = &f.controller else {
+            panic!("adaptive-task")
+        };
+        assert_eq!(a.task_term(), TaskTerm::Seed { kr: 5.0, kj: 10.0 });
+        let e = parsed("[controller]\nkind = \"adaptive-task\"\ntask_term = \"x\"").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `controller.task_term`: unknown task term `x` (known: kx, seed, seed-as-printed)"
+        );
+        let f = parsed("[controller]\nkind = \"impedance\"\nform = \"seed-eq11\"\n[trajectory]\nkind = \"point\"\nx = [1, 2]").unwrap();
+        let ControllerConfig::Impedance(i) = &f.controller else {
+            panic!("impedance")
+        };
+        assert_eq!(i.form(), ImpedanceForm::SeedEq11 { lambda2: 1.0 });
+        let e = parsed("[controller]\nkind = \"impedance\"\nform = \"x\"").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `controller.form`: unknown impedance form `x` (known: standard, seed-eq11)"
+        );
+    }
 }
