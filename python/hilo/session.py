@@ -56,18 +56,29 @@ def session_config(session):
 
 
 def constants():
-    """The settings above as one dict (a Rust test compares them with its own)."""
+    """The settings above per service, as one dict (a Rust test compares them with the
+    static configuration of the services hilo-wire creates)."""
+    pubsub = {
+        leaf: {
+            "type_name": cls.type_name(),
+            "max_publishers": MAX_PUBLISHERS,
+            "max_subscribers": max_subs,
+            "max_nodes": MAX_NODES,
+            "history_size": history,
+            "subscriber_max_buffer_size": max_buf,
+            "subscriber_max_borrowed_samples": SUBSCRIBER_MAX_BORROWED_SAMPLES,
+            "safe_overflow": SAFE_OVERFLOW,
+        }
+        for leaf, (cls, history, max_subs, max_buf) in PUBSUB.items()
+    }
+    event = {"max_notifiers": EVENT_MAX_NOTIFIERS, "max_listeners": EVENT_MAX_LISTENERS, "max_nodes": MAX_NODES}
     return {
-        "max_publishers": MAX_PUBLISHERS,
-        "max_subscribers": MAX_SUBSCRIBERS,
-        "max_nodes": MAX_NODES,
-        "monitor_buffer": MONITOR_BUFFER,
-        "tap_telemetry_buffer": TAP_TELEMETRY_BUFFER,
-        "latched_buffer": LATCHED_BUFFER,
-        "max_joints": m.MAX_JOINTS,
-        "max_params": m.MAX_PARAMS,
+        "pubsub": pubsub,
+        "event": event,
         "prefix_of_s": prefix("s"),
         "state_service_of_s": service_name("s", "state"),
+        "max_joints": m.MAX_JOINTS,
+        "max_params": m.MAX_PARAMS,
     }
 
 
@@ -103,14 +114,17 @@ class Session:
         except Exception:  # noqa: BLE001
             pass
 
-    def pubsub(self, leaf, cls=None):
+    def pubsub(self, leaf, cls=None, check=True):
         """Open (or create) the pub-sub service ``hilo/<session>/<leaf>`` with hilo's
         settings. ``cls`` (default: hilo's type for the leaf) is checked against the Rust
-        layout first; a type iceoryx2 finds incompatible is named in the error."""
+        layout first (``check=False`` skips that, to try iceoryx2's own check, which
+        compares type name, size and alignment only); a type iceoryx2 finds
+        incompatible is named in the error."""
         default, history, max_subs, max_buf = PUBSUB[leaf]
         cls = cls or default
         name = service_name(self.name, leaf)
-        m.check_layout(cls, name)
+        if check:
+            m.check_layout(cls, name)
         last = None
         for _ in range(3):
             try:
