@@ -19,6 +19,7 @@ import signal
 import sys
 import time
 
+import iceoryx2 as iox2
 import numpy as np
 
 from . import messages as m
@@ -142,8 +143,11 @@ def serve(update, start=None, desired=None, args=None, name="python"):
         args = parser().parse_args()
     try:
         return _serve(update, start, desired, args, name)
-    except HiloError as e:
+    except (HiloError, m.LayoutError) as e:
         print(f"controller: error: {e}", file=sys.stderr)
+        return 1
+    except (iox2.ReceiveError, iox2.SendError, iox2.LoanError, iox2.NotifierNotifyError, iox2.ListenerWaitError) as e:
+        print(f"controller: error: session `{args.session}`: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
 
 
