@@ -50,25 +50,39 @@ pub struct MonitorArgs {
     /// Create this file once subscribed (used by `hilo run`).
     #[arg(long, value_name = "PATH", hide = true)]
     pub ready_file: Option<PathBuf>,
+    /// How the controller of the recorded run was started, for the recording's
+    /// metadata (`hilo.run` key `controller`). Default: the scenario's built-in law.
+    #[arg(long, value_name = "TEXT")]
+    pub controller_desc: Option<String>,
     /// On `q`, ask the parent process (the `hilo run` that started us) to stop the run.
     #[arg(long, hide = true)]
     pub stop_parent_on_quit: bool,
 }
 
 impl MonitorArgs {
-    fn outputs(&self) -> Outputs {
-        Outputs {
+    fn outputs(&self, sc: &shared::scenario::Scenario) -> Result<Outputs> {
+        let run_metadata = match &self.record {
+            Some(_) => Some(crate::meta::run_metadata(
+                &self.common,
+                sc,
+                self.controller_desc.as_deref(),
+            )?),
+            None => None,
+        };
+        Ok(Outputs {
             record: self.record.clone(),
             hlog: self.hlog.clone(),
             ready_file: self.ready_file.clone(),
             feed: self.feed,
-        }
+            run_metadata,
+        })
     }
 }
 
 pub fn run(args: &MonitorArgs) -> Result<()> {
     let common = &args.common;
-    // The scenario is only used to validate the options the launcher forwards.
+    // The scenario validates the options the launcher forwards and describes the run
+    // in a recording's metadata.
     let sc = common.load_scenario()?;
     if !(args.interval.is_finite() && args.interval > 0.0) {
         return Err(HiloError::Usage(format!(
@@ -85,7 +99,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         "hilo monitor, session `{}`, scenario `{}`",
         common.session, sc.name
     );
-    let mut live = Live::open(&common.session, &args.outputs(), &comment)?;
+    let mut live = Live::open(&common.session, &args.outputs(&sc)?, &comment)?;
     let tty = std::io::stdout().is_terminal() && std::io::stdin().is_terminal();
     if args.headless || !tty {
         crate::headless::watch(&mut live, args)?;

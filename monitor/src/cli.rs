@@ -13,7 +13,7 @@ use std::path::PathBuf;
         and shows the live terminal view (on a terminal; --headless or no TTY: a status line per interval), \
         optionally recording everything to MCAP (--record) and logging latency histograms (--hlog). It never \
         slows the loop: its queues overflow safely and it counts (and records) what it missed. Monitors may \
-        attach and detach at any time, several at once.\n\nSubcommands work on recordings: `export` (CSV), \
+        attach and detach at any time, several at once.\n\nSubcommands work on recordings: `info` (what was run, message counts), `export` (CSV), \
         `plot` (PNG figures), `seed-figures` (the seed's Figures 2.1-2.11).",
     args_conflicts_with_subcommands = true
 )]
@@ -33,6 +33,12 @@ pub enum Cmd {
         /// Directory for the CSV files (created if missing).
         #[arg(long, value_name = "DIR")]
         csv: PathBuf,
+    },
+    /// Print a recording's description (scenario, robot, mode, rate, controller,
+    /// hilo version and commit) and its message counts per channel.
+    Info {
+        #[arg(value_name = "FILE.mcap")]
+        file: PathBuf,
     },
     /// Plot a recording: task path, joint tracking, estimates, manipulability, … (PNG).
     Plot {
@@ -69,6 +75,7 @@ where
                 eprintln!("monitor: wrote {}", f.display());
             }
         }),
+        Some(Cmd::Info { file }) => crate::meta::info(file).map(|s| print!("{s}")),
         Some(Cmd::Plot { file, out, compare }) => {
             crate::plot::plot_recording(file, out, compare.as_deref()).map(|files| {
                 for f in files {

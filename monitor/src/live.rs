@@ -36,6 +36,8 @@ pub struct Outputs {
     /// starts the plant, so a recording starts at cycle 0).
     pub ready_file: Option<PathBuf>,
     pub feed: Feed,
+    /// The run's description for the recording (`hilo.run`, see [`crate::meta`]).
+    pub run_metadata: Option<std::collections::BTreeMap<String, String>>,
 }
 
 /// Where the loop's state, torque and telemetry messages come from.
@@ -133,7 +135,13 @@ impl Live {
             info: session::subscriber(&sess.plant_info()?, &n("plant_info"), 1)?,
         };
         let rec = match &out.record {
-            Some(p) => Some(Recorder::create(p)?),
+            Some(p) => {
+                let mut r = Recorder::create(p)?;
+                if let Some(run) = &out.run_metadata {
+                    r.describe(run)?;
+                }
+                Some(r)
+            }
             None => None,
         };
         let now = now_ns();

@@ -132,6 +132,16 @@ impl Recorder {
         self.counts.get(topic).copied().unwrap_or(0)
     }
 
+    /// Write the run's description (`hilo.run`, see [`crate::meta`]) as a metadata record.
+    pub fn describe(&mut self, run: &BTreeMap<String, String>) -> Result<()> {
+        self.w
+            .write_metadata(&Metadata {
+                name: crate::meta::RUN_METADATA.into(),
+                metadata: run.clone(),
+            })
+            .map_err(|e| err(&self.path, e))
+    }
+
     /// Write the closing metadata (message counts, gaps) and the summary section.
     pub fn finish(mut self, extra: &[(&str, String)]) -> Result<()> {
         let mut md = BTreeMap::new();
@@ -148,7 +158,7 @@ impl Recorder {
         }
         self.w
             .write_metadata(&Metadata {
-                name: "hilo.recording".into(),
+                name: crate::meta::RECORDING_METADATA.into(),
                 metadata: md,
             })
             .map_err(|e| err(&self.path, e))?;
