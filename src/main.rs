@@ -6,6 +6,7 @@ mod bench;
 mod clean;
 mod hil_test;
 mod launcher;
+mod replay;
 mod soak;
 
 use clap::{Parser, Subcommand};
@@ -43,6 +44,8 @@ enum Command {
     /// One side of a `hilo bench` baseline (started by `hilo bench`).
     #[command(hide = true)]
     BenchPeer(bench::baselines::PeerArgs),
+    /// Open-loop replay: feed a recording's states to a controller, compare its torques.
+    Replay(replay::ReplayArgs),
     /// The plant role (simulator) and its offline tools: see `hilo plant --help`.
     #[command(disable_help_flag = true)]
     Plant {
@@ -90,6 +93,7 @@ fn main() {
         Some(Command::Test(a)) => hil_test::run(&a),
         Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Bench(a)) => bench::run(&a),
+        Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),
         Some(Command::Plant { .. })
         | Some(Command::Controller { .. })
