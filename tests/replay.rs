@@ -287,3 +287,19 @@ fn bad_recordings_are_one_line_errors_with_exit_2() {
     assert_eq!(r["tau"]["cycles_beyond"], 0, "{r}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_external_controller_command_is_compared_like_the_built_in_law() {
+    let rec_s = recording().display().to_string();
+    // Any process playing the controller role; here hilo's own, started by the command.
+    let cmd = format!("{} controller --session {{session}} --lockstep", hilo());
+    let (out, r) = replay(&[&rec_s, "--controller-cmd", &cmd, "--tol", "1e-12"]);
+    assert!(out.status.success(), "{}", describe(&out));
+    let r = r.expect("a report");
+    assert_eq!(r["tau"]["cycles_compared"], CYCLES, "{r}");
+    assert_eq!(r["tau"]["cycles_beyond"], 0, "{r}");
+    assert!(
+        r["controller"].as_str().unwrap().contains("{session}"),
+        "{r}"
+    );
+}
