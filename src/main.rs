@@ -46,6 +46,8 @@ enum Command {
     BenchPeer(bench::baselines::PeerArgs),
     /// Open-loop replay: feed a recording's states to a controller, compare its torques.
     Replay(replay::ReplayArgs),
+    /// Closed-loop re-simulation: re-run a recording's configuration, compare states and torques.
+    Resim(replay::resim::ResimArgs),
     /// The plant role (simulator) and its offline tools: see `hilo plant --help`.
     #[command(disable_help_flag = true)]
     Plant {
@@ -94,6 +96,7 @@ fn main() {
         Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
+        Some(Command::Resim(a)) => replay::resim::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),
         Some(Command::Plant { .. })
         | Some(Command::Controller { .. })

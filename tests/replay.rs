@@ -303,3 +303,25 @@ fn an_external_controller_command_is_compared_like_the_built_in_law() {
         "{r}"
     );
 }
+
+#[test]
+fn resim_of_a_fresh_recording_is_bit_identical() {
+    let rec_s = recording().display().to_string();
+    let dir = tmpdir("rp-resim");
+    let report = dir.join("resim.json");
+    let report_s = report.display().to_string();
+    let out = run(
+        &["resim", &rec_s, "--report", &report_s],
+        Duration::from_secs(120),
+    );
+    assert!(out.status.success(), "{}", describe(&out));
+    let r = summary(&report);
+    assert_eq!(r["tol"], 0.0, "{r}");
+    assert_eq!(r["cycles_resimulated"], CYCLES, "{r}");
+    for k in ["q", "qd", "tau"] {
+        assert_eq!(r[k]["cycles_compared"], CYCLES, "{k}: {r}");
+        assert_eq!(r[k]["cycles_beyond"], 0, "{k}: {r}");
+    }
+    assert_eq!(r["pass"], true);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -48,7 +48,7 @@ pub struct Comparison {
 }
 
 impl Comparison {
-    fn push(&mut self, cycle: u64, t_sim: f64, recorded: &[f64], replayed: &[f64], tol: f64) {
+    pub fn push(&mut self, cycle: u64, t_sim: f64, recorded: &[f64], replayed: &[f64], tol: f64) {
         let n = recorded.len().max(replayed.len());
         if self.max_abs_diff.len() < n {
             self.max_abs_diff.resize(n, 0.0);

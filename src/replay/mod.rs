@@ -7,6 +7,7 @@
 mod compare;
 mod input;
 mod peer;
+pub mod resim;
 
 use std::path::PathBuf;
 use std::time::Instant;

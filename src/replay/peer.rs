@@ -244,7 +244,7 @@ pub fn feed(
 
 /// The private session is ours alone: remove what iceoryx2 keeps of it in /dev/shm
 /// (its management file), so replays leave nothing behind.
-fn remove_session_files(session: &str) {
+pub(super) fn remove_session_files(session: &str) {
     let prefix = format!("hilo_{session}_");
     if let Ok(rd) = std::fs::read_dir("/dev/shm") {
         for e in rd.flatten() {
