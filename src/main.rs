@@ -6,6 +6,7 @@ mod clean;
 mod hil_test;
 mod launcher;
 mod model_cmd;
+mod replay;
 mod soak;
 
 use clap::{Parser, Subcommand};
@@ -46,6 +47,10 @@ enum Command {
     /// One side of a `hilo bench` baseline (started by `hilo bench`).
     #[command(hide = true)]
     BenchPeer(bench::baselines::PeerArgs),
+    /// Open-loop replay: feed a recording's states to a controller, compare its torques.
+    Replay(replay::ReplayArgs),
+    /// Closed-loop re-simulation: re-run a recording's configuration, compare states and torques.
+    Resim(replay::resim::ResimArgs),
     /// The plant role (simulator) and its offline tools: see `hilo plant --help`.
     #[command(disable_help_flag = true)]
     Plant {
@@ -94,6 +99,8 @@ fn main() {
         Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::Model(a)) => model_cmd::run(&a),
+        Some(Command::Replay(a)) => replay::run(&a),
+        Some(Command::Resim(a)) => replay::resim::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),
         Some(Command::Plant { .. })
         | Some(Command::Controller { .. })
