@@ -157,6 +157,76 @@ fn role_spec(
     spec
 }
 
+/// A scenario's `[controller] command`, started in the controller role with the
+/// documented arguments `--session S --wait W [--lockstep] [--duration D] [--rate R]
+/// SCENARIO` and the same in `HILO_SESSION`, `HILO_WAIT`, `HILO_LOCKSTEP` (docs/sdk.md);
+/// `HILO_REPORT` names the report file a hilo SDK controller writes.
+fn command_spec(
+    command: &[String],
+    common: &CommonArgs,
+    scenario_file: &str,
+    pin: bool,
+    dir: &RunDir,
+    stderr: Option<PathBuf>,
+) -> Result<Spec> {
+    let base = Path::new(scenario_file).parent().unwrap_or(Path::new("."));
+    let program = resolve_program(&command[0], base);
+    let mut all: Vec<String> = command[1..].to_vec();
+    all.push(format!("--session={}", common.session));
+    all.push(format!("--wait={}", common.wait.as_str()));
+    if common.lockstep {
+        all.push("--lockstep".into());
+    }
+    if let Some(d) = common.duration {
+        all.push(format!("--duration={d}"));
+    }
+    if let Some(r) = common.rate {
+        all.push(format!("--rate={r}"));
+    }
+    let scenario = common
+        .scenario
+        .as_ref()
+        .map_or_else(|| scenario_file.to_string(), |p| p.display().to_string());
+    all.push(scenario);
+    let report = dir.join("controller.json");
+    let mut spec = Spec::new("controller", &program, all);
+    // As the built-in role: in hilo's group, so stopping hilo's group stops it too.
+    spec.own_group = false;
+    spec.report = Some(report.clone());
+    spec.env = vec![
+        ("HILO_SESSION".into(), common.session.clone()),
+        ("HILO_WAIT".into(), common.wait.as_str().into()),
+        (
+            "HILO_LOCKSTEP".into(),
+            if common.lockstep { "1" } else { "0" }.into(),
+        ),
+        ("HILO_REPORT".into(), report.display().to_string()),
+    ];
+    if pin {
+        spec.env.push(("HILO_CPU".into(), "0".into()));
+    }
+    if let Some(p) = stderr {
+        spec.stderr = Sink::File(p);
+    }
+    Ok(spec)
+}
+
+/// `python`/`python3` → `$HILO_PYTHON` when set; a path with a `/` relative to the
+/// scenario's directory; a bare name is left to PATH.
+fn resolve_program(word: &str, scenario_dir: &Path) -> PathBuf {
+    if word == "python" || word == "python3" {
+        if let Some(py) = std::env::var_os("HILO_PYTHON").filter(|v| !v.is_empty()) {
+            return PathBuf::from(py);
+        }
+    }
+    let p = Path::new(word);
+    if p.is_absolute() || !word.contains('/') {
+        p.to_path_buf()
+    } else {
+        scenario_dir.join(p)
+    }
+}
+
 /// Clean what dead processes of the session left, and refuse a session in use.
 fn claim_session(session: &str) -> Result<iceoryx2::config::Config> {
     let cfg = session_config(session)?;
@@ -220,6 +290,7 @@ fn start_monitor(args: &RunArgs, base: &[String], exe: &Path, dir: &RunDir) -> R
 /// Start the monitor (first, see [`start_monitor`]), the plant and the controller.
 fn start_roles(
     args: &RunArgs,
+    sc: &Scenario,
     common: &CommonArgs,
     exe: &Path,
     dir: &RunDir,
@@ -251,13 +322,18 @@ fn start_roles(
         dir,
         log("plant"),
     ))?];
-    procs.push(Proc::start(&role_spec(
-        exe,
-        "controller",
-        controller_args,
-        dir,
-        log("controller"),
-    ))?);
+    let ctrl_spec = match &sc.controller {
+        shared::scenario::ControllerConfig::Command(c) => command_spec(
+            &c.command,
+            common,
+            &sc.file,
+            args.pin,
+            dir,
+            log("controller"),
+        )?,
+        _ => role_spec(exe, "controller", controller_args, dir, log("controller")),
+    };
+    procs.push(Proc::start(&ctrl_spec)?);
     procs.extend(monitor);
     Ok(Roles { procs })
 }
@@ -348,7 +424,11 @@ fn required_report<T: serde::de::DeserializeOwned + Default>(
         Ok(r) => r,
         Err(e) => {
             if ending.failure.is_none() && !ending.interrupted {
-                ending.failure = Some(format!("no usable {} report ({e})", role.name));
+                ending.failure = Some(format!(
+                    "no usable {} report ({e}): its figures are unknown, so [expect] cannot pass \
+                     (an external controller writes one to $HILO_REPORT, docs/sdk.md)",
+                    role.name
+                ));
             }
             T::default()
         }
@@ -404,7 +484,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     // Without --headless the monitor shows the live view on this terminal (it falls
     // back to status lines itself when there is no TTY).
     let tui = !args.headless && !args.no_monitor && std::io::stdout().is_terminal();
-    let mut roles = start_roles(args, &common, &exe, &dir, tui)?;
+    let mut roles = start_roles(args, &sc, &common, &exe, &dir, tui)?;
     let t_start = Instant::now();
     let mut ending = supervise_roles(&mut roles);
     // Whatever happened, leave the session clean for the next run.

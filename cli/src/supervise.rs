@@ -42,6 +42,8 @@ pub struct Spec {
     pub own_group: bool,
     /// The report file the child writes at exit, if any.
     pub report: Option<PathBuf>,
+    /// Environment variables set for the child (on top of the inherited ones).
+    pub env: Vec<(String, String)>,
 }
 
 impl Spec {
@@ -54,6 +56,7 @@ impl Spec {
             stderr: Sink::Inherit,
             own_group: true,
             report: None,
+            env: Vec::new(),
         }
     }
     /// Both streams into one file (the bench's per-process logs).
@@ -100,6 +103,7 @@ impl Proc {
     pub fn start(spec: &Spec) -> Result<Proc> {
         let mut cmd = Command::new(&spec.exe);
         cmd.args(&spec.args).stdin(Stdio::null());
+        cmd.envs(spec.env.iter().map(|(k, v)| (k, v)));
         let mut file = None;
         cmd.stdout(stdio(&spec.stdout, &mut file)?);
         if !matches!((&spec.stdout, &spec.stderr), (Sink::File(a), Sink::File(b)) if a == b) {

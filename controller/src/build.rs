@@ -112,6 +112,12 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
         (RobotParams::Quanser4(_), Law::AdaptiveTask(_) | Law::Impedance(_)) => {
             Err(unsupported(sc))
         }
+        (_, Law::Command(_)) => Err(HiloError::config(
+            &sc.file,
+            "controller.command",
+            "this scenario's controller is an external process, not a built-in law: \
+             start it (or let `hilo run`/`hilo test` start it) instead of `hilo controller`",
+        )),
     }
 }
 

@@ -65,6 +65,62 @@ fn last_published_estimate(session: &str) -> Result<Option<Vec<f64>>> {
     Ok(None)
 }
 
+/// The SDK's entry point: a program of its own with `hilo controller`'s command line
+/// (every [`LiveArgs`] flag, plus the user's `A`, e.g. `--kp`), handshake, timing
+/// stamps, telemetry, report and restart behaviour, running the law `factory` builds
+/// for the scenario (the model it returns is the one telemetry and the report use).
+/// Returns the process exit code: `std::process::exit(controller::serve(…))`.
+///
+/// ```no_run
+/// # use controller::law::*;
+/// # #[derive(clap::Args)] struct Gains { #[arg(long, default_value_t = 80.0)] kp: f64 }
+/// # struct MyLaw;
+/// # impl ControlLaw for MyLaw {
+/// #   fn name(&self) -> &'static str { "mine" }
+/// #   fn start(&mut self, _: &LawInput) {}
+/// #   fn update(&mut self, _: &LawInput, _: f64) -> Result<Command, ControlError> { unimplemented!() }
+/// # }
+/// fn main() {
+///     std::process::exit(controller::serve("own-controller", |sc: &shared::scenario::Scenario, g: &Gains| {
+///         let shared::params::RobotParams::Planar4(p) = &sc.robot else {
+///             return Err(format!("{}: this controller is for planar4", sc.file));
+///         };
+///         Ok((shared::model::Planar4::new(p.clone()), MyLaw))
+///     }))
+/// }
+/// ```
+pub fn serve<A, F, R, L, E, const TD: usize, const NP: usize>(name: &'static str, factory: F) -> i32
+where
+    A: clap::Args + std::fmt::Debug,
+    F: FnOnce(&Scenario, &A) -> std::result::Result<(R, L), E>,
+    E: std::fmt::Display,
+    R: RobotModel<TD, NP>,
+    L: ControlLaw,
+{
+    #[derive(clap::Parser, Debug)]
+    struct SdkCli<A: clap::Args> {
+        #[command(flatten)]
+        live: LiveArgs,
+        #[command(flatten)]
+        user: A,
+    }
+    hilo_cli::run_cli(name, std::env::args_os().skip(1), |mut cli: SdkCli<A>| {
+        // Started by `hilo run`/`hilo test` from a scenario's `command`: the report
+        // file is named in the environment, not on the command line.
+        if cli.live.common.report.is_none() {
+            cli.live.common.report = std::env::var_os("HILO_REPORT").map(Into::into);
+        }
+        let sc = cli.live.common.load_scenario()?;
+        signals::install();
+        if cli.live.resume {
+            eprintln!("{name}: --resume: estimates are the law's own business here; ignored");
+        }
+        let (model, law) = factory(&sc, &cli.user)
+            .map_err(|e| HiloError::Io(format!("{name}: cannot build the law: {e}")))?;
+        run_with(model, law, &sc, &cli.live)
+    })
+}
+
 pub fn run(args: &LiveArgs) -> Result<()> {
     let mut sc = args.common.load_scenario()?;
     signals::install();

@@ -226,6 +226,8 @@ fn retag(table: &mut toml::Table, section: &str, file: &str) -> Result<(), Confi
             table.remove(section);
             return Ok(());
         }
+        // `[controller] command = [...]` needs no `kind`.
+        None if section == "controller" && t.contains_key("command") => "command".to_string(),
         None => default_kind(section).to_string(),
         Some(toml::Value::String(k)) => k,
         Some(other) => {

@@ -22,6 +22,8 @@ pub enum ControllerKind {
     AdaptiveTask,
     /// Impedance control, task-space regulation (eqs. 10–11).
     Impedance,
+    /// Any process, started from `command` (docs/sdk.md): no built-in gains.
+    Command,
 }
 
 impl ControllerKind {
@@ -33,6 +35,7 @@ impl ControllerKind {
             ControllerKind::AdaptiveJoint => "adaptive-joint",
             ControllerKind::AdaptiveTask => "adaptive-task",
             ControllerKind::Impedance => "impedance",
+            ControllerKind::Command => "command",
         }
     }
     /// Task-space laws (need a task trajectory and the redundant planar arm).
@@ -59,6 +62,19 @@ pub enum ControllerConfig {
     AdaptiveJoint(AdaptiveJointConfig),
     AdaptiveTask(AdaptiveTaskConfig),
     Impedance(ImpedanceConfig),
+    /// `command = ["prog", "arg", …]`: the controller is that process (docs/sdk.md).
+    Command(CommandConfig),
+}
+
+/// A controller run as a process of its own. The launcher starts
+/// `command… --session S --wait W [--lockstep] [--duration D] [--rate R] SCENARIO`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CommandConfig {
+    /// Program and its own arguments. A relative program path with a `/` is resolved
+    /// against the scenario file's directory, a bare name on PATH; `python`/`python3`
+    /// is replaced by `$HILO_PYTHON` when that is set.
+    pub command: Vec<String>,
 }
 
 impl Default for ControllerConfig {
@@ -402,6 +418,7 @@ impl ControllerConfig {
             ControllerConfig::AdaptiveJoint(_) => ControllerKind::AdaptiveJoint,
             ControllerConfig::AdaptiveTask(_) => ControllerKind::AdaptiveTask,
             ControllerConfig::Impedance(_) => ControllerKind::Impedance,
+            ControllerConfig::Command(_) => ControllerKind::Command,
         }
     }
 
@@ -452,6 +469,13 @@ impl ControllerConfig {
                 Ok(())
             }
             ControllerConfig::Impedance(i) => i.validate(c),
+            ControllerConfig::Command(cmd) => match cmd.command.first() {
+                Some(p) if !p.trim().is_empty() => Ok(()),
+                _ => Err(c.err(
+                    "controller.command",
+                    "expected a program and its arguments, found an empty list",
+                )),
+            },
         }
     }
 }

@@ -1,0 +1,96 @@
+//! A controller of one's own (examples/own-controller, built on `controller::serve`)
+//! started from a scenario's `[controller] command`, in lockstep, against its [expect].
+
+mod common;
+use common::*;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The example's binary next to `hilo` (same profile); built on demand.
+fn own_controller() -> PathBuf {
+    let bin = PathBuf::from(hilo()).with_file_name("own-controller");
+    if !bin.exists() {
+        let release = PathBuf::from(hilo()).parent().unwrap().ends_with("release");
+        let mut cmd = std::process::Command::new(env!("CARGO"));
+        cmd.args(["build", "-p", "own-controller", "--bin", "own-controller"]);
+        if release {
+            cmd.arg("--release");
+        }
+        assert!(
+            cmd.status().unwrap().success(),
+            "cannot build own-controller"
+        );
+    }
+    bin
+}
+
+/// The committed scenario with `command` pointing at `bin` (and `extra` flags).
+fn scenario_with(bin: &std::path::Path, extra: &str, tag: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/own-controller-pd.toml")).unwrap();
+    let line = r#"command = ["../target/release/own-controller", "--kp", "80", "--kd", "16"]"#;
+    assert!(text.contains(line), "scenario's command line changed");
+    let text = text.replace(line, &format!("command = [\"{}\"{extra}]", bin.display()));
+    let path = tmpdir(tag).join("own.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn own_controller_passes_its_expect_in_lockstep() {
+    let bin = own_controller();
+    let sc = scenario_with(&bin, r#", "--kp", "80", "--kd", "16""#, "own");
+    let s = session("own");
+    let sum = sc.with_file_name("summary.json");
+    let out = run(
+        &[
+            "run",
+            sc.to_str().unwrap(),
+            "--session",
+            &s,
+            "--lockstep",
+            "--headless",
+            "--no-monitor",
+            "--duration",
+            "2",
+            "--summary",
+            sum.to_str().unwrap(),
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(out.status.success(), "{}", describe(&out));
+    let j = summary(&sum);
+    assert_eq!(j["plant"]["cycles"], 2000, "{j}");
+    assert_eq!(j["controller"], "command", "{j}");
+    let rms = j["tracking"]["rms_joint_rad"].as_f64().unwrap();
+    assert!(rms > 0.0 && rms < 2e-2, "rms {rms}");
+}
+
+#[test]
+fn own_controller_with_weak_gains_fails_expect() {
+    let bin = own_controller();
+    // K_P = 1: far from the reference; the [expect] bound must catch it.
+    let sc = scenario_with(&bin, r#", "--kp", "1", "--kd", "1""#, "ownweak");
+    let s = session("ownweak");
+    let out = run(
+        &[
+            "run",
+            sc.to_str().unwrap(),
+            "--session",
+            &s,
+            "--lockstep",
+            "--headless",
+            "--no-monitor",
+            "--duration",
+            "2",
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(!out.status.success(), "{}", describe(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("rms_joint_rad")
+            || String::from_utf8_lossy(&out.stdout).contains("rms_joint_rad"),
+        "{}",
+        describe(&out)
+    );
+}
