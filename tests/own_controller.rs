@@ -28,7 +28,7 @@ fn own_controller() -> PathBuf {
 /// The committed scenario with `command` pointing at `bin` (and `extra` flags).
 fn scenario_with(bin: &std::path::Path, extra: &str, tag: &str) -> PathBuf {
     let text = std::fs::read_to_string(root().join("scenarios/own-controller-pd.toml")).unwrap();
-    let line = r#"command = ["../target/release/own-controller", "--kp", "80", "--kd", "16"]"#;
+    let line = r#"command = ["../target/release/own-controller", "--kp", "800", "--kd", "100"]"#;
     assert!(text.contains(line), "scenario's command line changed");
     let text = text.replace(line, &format!("command = [\"{}\"{extra}]", bin.display()));
     let path = tmpdir(tag).join("own.toml");
@@ -39,7 +39,7 @@ fn scenario_with(bin: &std::path::Path, extra: &str, tag: &str) -> PathBuf {
 #[test]
 fn own_controller_passes_its_expect_in_lockstep() {
     let bin = own_controller();
-    let sc = scenario_with(&bin, r#", "--kp", "80", "--kd", "16""#, "own");
+    let sc = scenario_with(&bin, r#", "--kp", "800", "--kd", "100""#, "own");
     let s = session("own");
     let sum = sc.with_file_name("summary.json");
     let out = run(
@@ -51,8 +51,6 @@ fn own_controller_passes_its_expect_in_lockstep() {
             "--lockstep",
             "--headless",
             "--no-monitor",
-            "--duration",
-            "2",
             "--summary",
             sum.to_str().unwrap(),
         ],
@@ -60,17 +58,20 @@ fn own_controller_passes_its_expect_in_lockstep() {
     );
     assert!(out.status.success(), "{}", describe(&out));
     let j = summary(&sum);
-    assert_eq!(j["plant"]["cycles"], 2000, "{j}");
+    assert_eq!(j["cycles"], 4000, "{j}");
+    assert_eq!(j["expectations"].as_array().map(Vec::len), Some(3), "{j}");
     assert_eq!(j["controller"], "command", "{j}");
     let rms = j["tracking"]["rms_joint_rad"].as_f64().unwrap();
-    assert!(rms > 0.0 && rms < 2e-2, "rms {rms}");
+    assert!(rms > 0.0 && rms < 1e-3, "rms {rms}");
+    // Compute figures come from the external controller's own report.
+    assert!(j["compute_ns"]["count"].as_u64() == Some(4000), "{j}");
 }
 
 #[test]
 fn own_controller_with_weak_gains_fails_expect() {
     let bin = own_controller();
-    // K_P = 1: far from the reference; the [expect] bound must catch it.
-    let sc = scenario_with(&bin, r#", "--kp", "1", "--kd", "1""#, "ownweak");
+    // K_P = 80: a lag the [expect] bound must catch; the [expect] bound must catch it.
+    let sc = scenario_with(&bin, r#", "--kp", "80", "--kd", "16""#, "ownweak");
     let s = session("ownweak");
     let out = run(
         &[
@@ -81,12 +82,10 @@ fn own_controller_with_weak_gains_fails_expect() {
             "--lockstep",
             "--headless",
             "--no-monitor",
-            "--duration",
-            "2",
         ],
         Duration::from_secs(120),
     );
-    assert!(!out.status.success(), "{}", describe(&out));
+    assert_eq!(out.status.code(), Some(3), "{}", describe(&out));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("rms_joint_rad")
             || String::from_utf8_lossy(&out.stdout).contains("rms_joint_rad"),

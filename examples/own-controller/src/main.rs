@@ -13,10 +13,10 @@ use shared::scenario::Scenario;
 #[derive(clap::Args, Debug)]
 struct Gains {
     /// Proportional gain, N·m/rad (every joint).
-    #[arg(long, default_value_t = 80.0)]
+    #[arg(long, default_value_t = 800.0)]
     kp: f64,
     /// Derivative gain, N·m·s/rad (every joint).
-    #[arg(long, default_value_t = 16.0)]
+    #[arg(long, default_value_t = 100.0)]
     kd: f64,
 }
 
