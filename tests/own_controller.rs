@@ -93,3 +93,87 @@ fn own_controller_with_weak_gains_fails_expect() {
         describe(&out)
     );
 }
+
+/// A killed external controller is survived by the plant (fallback), and a restarted
+/// one takes the loop over again, as for the built-in controller.
+#[test]
+fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
+    use shared::messages::flags;
+    use shared::session::{self, Session};
+    use std::os::unix::process::CommandExt;
+    use std::process::{Command, Stdio};
+    use std::time::Instant;
+
+    let bin = own_controller();
+    let sc = scenario_with(&bin, "", "ownkill");
+    let sc_s = sc.to_str().unwrap();
+    let s = session("ownkill");
+    let mut plant = role(&["plant", sc_s, "--session", &s, "--duration", "120"]);
+    let start_ctl = || {
+        Command::new(&bin)
+            .args(["--session", &s, "--wait-for-plant", sc_s])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .process_group(0)
+            .spawn()
+            .expect("start own-controller")
+    };
+    let sess = Session::join(&s, "test-observer").unwrap();
+    let st = session::subscriber(&sess.state().unwrap(), "state", 1024).unwrap();
+    let tl = session::subscriber(&sess.telemetry().unwrap(), "telemetry", 1024).unwrap();
+    // Wait until `f` holds for a received sample, draining both services.
+    let wait_for = |what: &str, want_state: &dyn Fn(u32) -> bool, want_tel: bool| {
+        let t = Instant::now();
+        loop {
+            assert!(
+                t.elapsed() < Duration::from_secs(30),
+                "timed out waiting for {what}"
+            );
+            let mut hit = false;
+            while let Ok(Some(x)) = st.receive() {
+                hit |= !want_tel && want_state(x.flags);
+            }
+            while let Ok(Some(_)) = tl.receive() {
+                hit |= want_tel;
+            }
+            if hit {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    };
+    for round in 0..2 {
+        let mut ctl = start_ctl();
+        wait_for("the controller's telemetry", &|_| false, true);
+        wait_for(
+            "a state the controller answered",
+            &|f| f & flags::FALLBACK == 0,
+            false,
+        );
+        std::thread::sleep(Duration::from_millis(200));
+        unsafe { libc::kill(ctl.id() as i32, libc::SIGKILL) };
+        let _ = ctl.wait();
+        wait_for(
+            "fallback after the kill",
+            &|f| f & flags::FALLBACK != 0,
+            false,
+        );
+        assert!(
+            plant.try_wait().unwrap().is_none(),
+            "round {round}: the plant must survive its controller"
+        );
+    }
+    // A last controller takes over once more, then everything ends.
+    let mut ctl = start_ctl();
+    wait_for("the last controller's telemetry", &|_| false, true);
+    wait_for(
+        "answered states again",
+        &|f| f & flags::FALLBACK == 0,
+        false,
+    );
+    kill_group(ctl.id());
+    kill_group(plant.id());
+    let _ = ctl.wait();
+    let _ = plant.wait();
+}
