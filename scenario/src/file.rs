@@ -315,7 +315,7 @@ mod tests {
         let e = parsed("[controller]\nkind = \"magic\"").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "t.toml: field `controller.kind`: unknown controller `magic` (known: fl-pd, adaptive-joint, adaptive-task, impedance)"
+            "t.toml: field `controller.kind`: unknown controller `magic` (known: fl-pd, adaptive-joint, adaptive-task, impedance, command)"
         );
     }
 }

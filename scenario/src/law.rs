@@ -27,7 +27,7 @@ pub enum ControllerKind {
 }
 
 impl ControllerKind {
-    pub const ALL: &'static str = "fl-pd, adaptive-joint, adaptive-task, impedance";
+    pub const ALL: &'static str = "fl-pd, adaptive-joint, adaptive-task, impedance, command";
 
     pub fn as_str(&self) -> &'static str {
         match self {
