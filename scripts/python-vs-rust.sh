@@ -25,7 +25,7 @@ dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 # The plant's view of the scenario (the `command` line is for the launcher); without a
 # [controller] kind the built-in controller runs its default law, fl-pd.
-grep -v '^command' examples/python/python-pd.toml > "$dir/scenario.toml"
+grep -v '^command' scenarios/python-pd.toml > "$dir/scenario.toml"
 
 one() { # controller wait
     local ctl=$1 wait=$2 s="pyvs-$$-$RANDOM"

@@ -97,10 +97,10 @@ fn plant(args: &[&str], log: &std::path::Path) -> Group {
     start(c, Some(log))
 }
 
-/// examples/python/python-pd.toml as the plant reads it: the `command` line is for
+/// scenarios/python-pd.toml as the plant reads it: the `command` line is for
 /// the launcher, not part of the plant's scenario.
 fn plant_scenario(dir: &std::path::Path) -> PathBuf {
-    let text = std::fs::read_to_string(root().join("examples/python/python-pd.toml")).unwrap();
+    let text = std::fs::read_to_string(root().join("scenarios/python-pd.toml")).unwrap();
     let plant_text: String = text
         .lines()
         .filter(|l| !l.trim_start().starts_with("command"))
