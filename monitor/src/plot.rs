@@ -8,7 +8,8 @@
 //! `manipulability.png` (with `--compare`: with and without the sub-task),
 //! `latency.png` (round-trip and compute percentile distributions). With parameter
 //! estimates (adaptive controllers): `theta_hat.png` (Θ̂ over time, dashed truth) and
-//! `theta_hat_dot.png` (‖Θ̂̇‖).
+//! `theta_hat_dot.png` (‖Θ̂̇‖). With a known robot, the arm drawn (`crate::arm`):
+//! `arm_filmstrip.png` (poses over the run) and `arm.gif` (the arm moving).
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -570,5 +571,6 @@ pub fn plot_recording(file: &Path, out: &Path, compare: Option<&Path>) -> Result
         &[("round trip", &rtt), ("compute", &comp)],
     )?;
     written.push(p);
+    written.extend(crate::arm::draw_arm(&r, out, &name)?);
     Ok(written)
 }
