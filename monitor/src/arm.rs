@@ -136,7 +136,10 @@ struct Scene {
     geo: ArmGeometry,
     /// (t, arm points) of every state.
     poses: Vec<(f64, Vec<(f64, f64)>)>,
-    desired: Vec<(f64, (f64, f64))>,
+    /// The desired path from telemetry, split where telemetry samples are missing (a
+    /// monitor may miss telemetry; it never misses a lockstep state).
+    desired: Vec<Vec<(f64, (f64, f64))>>,
+    /// The actual path: the tip of every pose (states).
     actual: Vec<(f64, (f64, f64))>,
     x_range: (f64, f64),
     y_range: (f64, f64),
@@ -159,20 +162,43 @@ impl Scene {
         if poses.is_empty() {
             return None;
         }
-        let path = |f: &dyn Fn(&crate::wire::TelemetryRec) -> &[f64]| -> Vec<(f64, (f64, f64))> {
-            r.telemetry
-                .iter()
-                .map(|t| (t.t_sim, geo.project(f(t))))
-                .filter(|(_, p)| finite(p))
-                .collect()
+        // Thick lines of pixel-short segments rasterise hatched: ≤ 600 points a path.
+        let thin = |p: Vec<(f64, (f64, f64))>| -> Vec<(f64, (f64, f64))> {
+            let stride = p.len().div_ceil(600).max(1);
+            let last = p.last().copied();
+            let mut out: Vec<_> = p.into_iter().step_by(stride).collect();
+            if let Some(l) = last {
+                if out.last() != Some(&l) {
+                    out.push(l);
+                }
+            }
+            out
         };
-        let desired = path(&|t| t.x_des.as_slice());
-        let actual = path(&|t| t.x.as_slice());
+        let mut desired: Vec<Vec<(f64, (f64, f64))>> = Vec::new();
+        let mut last_seq: Option<u64> = None;
+        for t in &r.telemetry {
+            let p = geo.project(&t.x_des);
+            if !finite(&p) {
+                continue;
+            }
+            if last_seq.is_none_or(|s| t.seq != s + 1) {
+                desired.push(Vec::new());
+            }
+            last_seq = Some(t.seq);
+            desired.last_mut().expect("pushed").push((t.t_sim, p));
+        }
+        let desired: Vec<_> = desired.into_iter().map(thin).collect();
+        let actual = thin(
+            poses
+                .iter()
+                .map(|(t, p)| (*t, *p.last().expect("tip")))
+                .collect(),
+        );
         let (mut x0, mut x1, mut y0, mut y1) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let all = poses
             .iter()
             .flat_map(|(_, p)| p.iter())
-            .chain(desired.iter().map(|(_, p)| p))
+            .chain(desired.iter().flatten().map(|(_, p)| p))
             .chain(actual.iter().map(|(_, p)| p));
         for &(x, y) in all {
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
@@ -243,15 +269,22 @@ impl Scene {
             .axis_desc_style(("sans-serif", font))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
-        let red = PALETTE[3];
+        // The desired path wide and light under the actual one, so both show where
+        // they coincide.
+        let h = |v: u8| ((v as u16 + 255) / 2) as u8;
+        let red = RGBColor(h(PALETTE[3].0), h(PALETTE[3].1), h(PALETTE[3].2));
         let blue = PALETTE[0];
-        chart
-            .draw_series(LineSeries::new(
-                self.desired.iter().map(|(_, p)| *p),
-                red.stroke_width(2),
-            ))?
-            .label("desired end-effector path")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
+        for (k, seg) in self.desired.iter().enumerate() {
+            let s = chart.draw_series(LineSeries::new(
+                seg.iter().map(|(_, p)| *p),
+                red.stroke_width(6),
+            ))?;
+            if k == 0 {
+                s.label("desired end-effector path").legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(6))
+                });
+            }
+        }
         chart
             .draw_series(LineSeries::new(
                 self.actual
