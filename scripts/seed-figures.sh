@@ -47,5 +47,15 @@ record manipulability manipulability-nosubtask --no-subtask
 
 mkdir -p docs/figures
 "$HILO" monitor seed-figures --runs "$RUNS" --out docs/figures
+# The redundancy experiment animated (`monitor plot` draws the arm): with and without
+# the sub-task.
+for run in manipulability:with-subtask manipulability-nosubtask:without-subtask; do
+    rec=$RUNS/${run%%:*}.mcap
+    if [ -f "$rec" ]; then
+        "$HILO" monitor plot "$rec" --out "$RUNS/plot-${run%%:*}" > /dev/null
+        cp "$RUNS/plot-${run%%:*}/arm.gif" "docs/figures/arm-manipulability-${run##*:}.gif"
+        echo "seed-figures: wrote docs/figures/arm-manipulability-${run##*:}.gif"
+    fi
+done
 # iceoryx2 leaves one small management file per session prefix (by design).
 rm -f /dev/shm/hilo_fig$$-*
