@@ -8,7 +8,7 @@
 //! `manipulability.png` (with `--compare`: with and without the sub-task),
 //! `latency.png` (round-trip and compute percentile distributions). With parameter
 //! estimates (adaptive controllers): `theta_hat.png` (Θ̂ over time, dashed truth) and
-//! `theta_hat_dot.png` (‖Θ̂̇‖). With a known robot, the arm drawn (`crate::arm`):
+//! `theta_hat_dot.png` (each dΘ̂ᵢ/dt, dashed ‖dΘ̂/dt‖). With a known robot, the arm drawn (`crate::arm`):
 //! `arm_filmstrip.png` (poses over the run) and `arm.gif` (the arm moving).
 
 use std::path::{Path, PathBuf};
@@ -443,19 +443,43 @@ pub fn theta_hat(r: &Recording, title: &str) -> Figure {
     }
 }
 
+/// Each coefficient's rate dΘ̂ᵢ/dt (finite differences of the recorded Θ̂ between
+/// consecutive samples) and, dashed, the norm ‖dΘ̂/dt‖ the law publishes.
 pub fn theta_hat_dot(r: &Recording, title: &str) -> Figure {
-    Figure {
-        title: title.into(),
-        x_label: "t, s".into(),
-        y_label: "‖dΘ̂/dt‖".into(),
-        curves: vec![Curve::new(
+    let n = r.telemetry.first().map_or(0, |t| t.theta_hat.len());
+    let mut curves = Vec::new();
+    for i in 0..n {
+        let pts = r
+            .telemetry
+            .windows(2)
+            .filter_map(|w| {
+                let dt = w[1].t_sim - w[0].t_sim;
+                let (a, b) = (w[0].theta_hat.get(i)?, w[1].theta_hat.get(i)?);
+                (dt > 0.0).then(|| (w[1].t_sim, (b - a) / dt))
+            })
+            .collect();
+        curves.push(Curve::new(
+            format!("dΘ̂{}/dt", i + 1),
+            PALETTE[i % PALETTE.len()],
+            pts,
+        ));
+    }
+    curves.push(
+        Curve::new(
             "‖dΘ̂/dt‖",
-            PALETTE[4],
+            RGBColor(0, 0, 0),
             r.telemetry
                 .iter()
                 .map(|t| (t.t_sim, t.theta_hat_dot_norm))
                 .collect(),
-        )],
+        )
+        .dashed(),
+    );
+    Figure {
+        title: title.into(),
+        x_label: "t, s".into(),
+        y_label: "dΘ̂ᵢ/dt".into(),
+        curves,
         equal_aspect: false,
     }
 }
@@ -560,7 +584,10 @@ pub fn plot_recording(file: &Path, out: &Path, compare: Option<&Path>) -> Result
         )?;
         put(
             "theta_hat_dot.png",
-            theta_hat_dot(&r, &format!("{name}: ‖dΘ̂/dt‖")),
+            theta_hat_dot(
+                &r,
+                &format!("{name}: dΘ̂ᵢ/dt per coefficient (dashed: ‖dΘ̂/dt‖)"),
+            ),
         )?;
     }
     let (rtt, comp) = latency_histograms(&r);

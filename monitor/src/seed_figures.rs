@@ -87,7 +87,7 @@ pub const FIGURES: [SeedFigure; 11] = [
         file: "fig-2.7-estimate-rates.png",
         scenario: "adaptive-joint",
         kind: Kind::ThetaHatDot,
-        title: "Fig. 2.7: time derivative of the estimates ‖dΘ̂/dt‖",
+        title: "Fig. 2.7: time derivative of each estimate dΘ̂ᵢ/dt (dashed: ‖dΘ̂/dt‖)",
     },
     SeedFigure {
         number: "2.8",
