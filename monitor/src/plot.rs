@@ -3,7 +3,8 @@
 //! needed).
 //!
 //! Always written: `task_path.png` (end-effector path vs desired), `task_convergence.png`
-//! (x, y(, z) over time vs desired — for impedance runs the reference model X_m),
+//! (x, y(, z) over time vs desired — for impedance runs the regulation target X_eq,
+//! which is what that law publishes as x_des; its reference model X_m is not published),
 //! `joint_tracking.png` (solid desired, dashed actual), `joint_velocities.png`,
 //! `manipulability.png` (with `--compare`: with and without the sub-task),
 //! `latency.png` (round-trip and compute percentile distributions). With parameter
@@ -559,7 +560,7 @@ pub fn plot_recording(file: &Path, out: &Path, compare: Option<&Path>) -> Result
         "task_convergence.png",
         task_convergence(
             &r,
-            &format!("{name}: end effector vs desired / reference model"),
+            &format!("{name}: end effector vs desired (impedance: X_eq)"),
         ),
     )?;
     put(

@@ -101,7 +101,7 @@ pub const FIGURES: [SeedFigure; 11] = [
         file: "fig-2.9-impedance.png",
         scenario: "impedance",
         kind: Kind::TaskConvergence,
-        title: "Fig. 2.9: end effector vs reference model position (impedance)",
+        title: "Fig. 2.9: end effector vs the target X_eq (impedance; X_m not published)",
     },
     SeedFigure {
         number: "2.10",
