@@ -170,6 +170,8 @@ fn plot_writes_the_expected_real_images() {
     assert_eq!(
         names,
         [
+            "arm.gif",
+            "arm_filmstrip.png",
             "joint_tracking.png",
             "joint_velocities.png",
             "latency.png",
@@ -185,7 +187,13 @@ fn plot_writes_the_expected_real_images() {
             std::fs::copy(p, Path::new(&keep).join(p.file_name().unwrap())).unwrap();
         }
     }
-    for p in &files {
+    // The animation is checked by tests/monitor_arm.rs; here its first bytes.
+    let gif = std::fs::read(out.join("arm.gif")).unwrap();
+    assert_eq!(&gif[..6], b"GIF89a");
+    for p in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+    {
         let (w, h, px, ct) = decode(p);
         assert_eq!(
             (w, h),
