@@ -34,11 +34,12 @@ pub enum Cmd {
         #[arg(long, value_name = "DIR")]
         csv: PathBuf,
     },
-    /// Plot a recording: task path, joint tracking, estimates, manipulability, … (PNG).
+    /// Plot a recording: task path, joint tracking, estimates, manipulability, … (PNG),
+    /// and the arm drawn: arm_filmstrip.png (poses over the run) and arm.gif (animated).
     Plot {
         #[arg(value_name = "FILE.mcap")]
         file: PathBuf,
-        /// Directory for the PNG files (created if missing).
+        /// Directory for the PNG and GIF files (created if missing).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// A second recording of the same experiment without the sub-task (Ψ = 0):
