@@ -87,7 +87,7 @@ pub const FIGURES: [SeedFigure; 11] = [
         file: "fig-2.7-estimate-rates.png",
         scenario: "adaptive-joint",
         kind: Kind::ThetaHatDot,
-        title: "Fig. 2.7: time derivative of the estimates ‖dΘ̂/dt‖",
+        title: "Fig. 2.7: time derivative of each estimate dΘ̂ᵢ/dt (dashed: ‖dΘ̂/dt‖)",
     },
     SeedFigure {
         number: "2.8",
@@ -101,7 +101,7 @@ pub const FIGURES: [SeedFigure; 11] = [
         file: "fig-2.9-impedance.png",
         scenario: "impedance",
         kind: Kind::TaskConvergence,
-        title: "Fig. 2.9: end effector vs reference model position (impedance)",
+        title: "Fig. 2.9: end effector vs the target X_eq (impedance; X_m not published)",
     },
     SeedFigure {
         number: "2.10",
