@@ -73,7 +73,7 @@ fn last_published_estimate(session: &str) -> Result<Option<Vec<f64>>> {
 ///
 /// ```no_run
 /// # use controller::law::*;
-/// # #[derive(clap::Args)] struct Gains { #[arg(long, default_value_t = 80.0)] kp: f64 }
+/// # #[derive(clap::Args, Debug)] struct Gains { #[arg(long, default_value_t = 80.0)] kp: f64 }
 /// # struct MyLaw;
 /// # impl ControlLaw for MyLaw {
 /// #   fn name(&self) -> &'static str { "mine" }
