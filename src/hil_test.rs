@@ -29,7 +29,7 @@ pub struct TestArgs {
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub jobs: usize,
     /// How plant and controller wait for each other (event leaves cores free).
-    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Hybrid)]
     pub wait: WaitMode,
 }
 

@@ -41,8 +41,11 @@ pub struct RunArgs {
     #[arg(long, value_name = "PATH")]
     pub summary: Option<PathBuf>,
     /// How plant and controller wait for each other's message.
-    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Hybrid)]
     pub wait: WaitMode,
+    /// Hybrid wait: spin at most this long before blocking, µs (adapts below it).
+    #[arg(long, value_name = "US", allow_negative_numbers = true)]
+    pub spin_budget_us: Option<f64>,
     /// Pin the plant to CPU 1 and the controller to CPU 0.
     #[arg(long)]
     pub pin: bool,
@@ -80,6 +83,7 @@ impl RunArgs {
             rate: self.rate,
             lockstep: self.lockstep,
             wait: self.wait,
+            spin_budget_us: self.spin_budget_us,
             cpu: None,
             fifo: self.fifo,
             mlock: self.mlock,
@@ -491,6 +495,11 @@ fn build_summary(
     failure: &Option<String>,
 ) -> RunSummary {
     let Reports { plant, ctrl, mon } = reports;
+    let cpu = shared::report::CpuCost {
+        plant_pct: plant.cpu_pct,
+        controller_pct: ctrl.cpu_pct,
+        monitor_pct: mon.cpu_pct,
+    };
     let mut plant = plant.for_summary(wall_s, interrupted, ctrl.compute_ns);
     // The run's settings, also when the plant left no report.
     plant.mode = if sc.run.lockstep { "lockstep" } else { "paced" }.into();
@@ -512,6 +521,7 @@ fn build_summary(
             ..Default::default()
         },
         update_errors: ctrl.update_errors,
+        cpu,
         expectations: Vec::new(),
     }
 }
@@ -599,7 +609,7 @@ fn print_summary(s: &RunSummary) {
         )
     };
     println!(
-        "hilo: {} ({} on {}, {} {}, {} Hz): {} cycles in {:.2} s, {} deadline misses, {} fallback cycles, {} lost samples, {} stalls, steal {}",
+        "hilo: {} ({} on {}, {} {}, {} Hz): {} cycles in {:.2} s, {} deadline misses, {} fallback cycles, {} lost samples, {} stalls, steal {}, cpu plant {:.1} % controller {:.1} % monitor {:.1} % of a core",
         s.scenario,
         s.controller,
         s.robot,
@@ -612,7 +622,10 @@ fn print_summary(s: &RunSummary) {
         p.fallback_cycles,
         s.lost_samples,
         p.stalls,
-        fmt_ns(p.steal_ns)
+        fmt_ns(p.steal_ns),
+        s.cpu.plant_pct,
+        s.cpu.controller_pct,
+        s.cpu.monitor_pct
     );
     row("round trip", &p.round_trip_ns);
     row("transport out", &p.transport_out_ns);

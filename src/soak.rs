@@ -19,7 +19,7 @@ pub struct SoakArgs {
     #[arg(value_name = "SCENARIO.toml")]
     pub scenario: Option<PathBuf>,
     /// How plant and controller wait for each other.
-    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Hybrid)]
     pub wait: WaitMode,
     /// Write the soak report (JSON) here.
     #[arg(long, value_name = "PATH")]

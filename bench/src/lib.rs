@@ -207,7 +207,7 @@ pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
 /// Build the plan: baselines first, then the cells, the soak cell last.
 pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
     let waits = if a.waits.is_empty() {
-        vec![WaitMode::Spin, WaitMode::Event]
+        vec![WaitMode::Spin, WaitMode::Event, WaitMode::Hybrid]
     } else {
         a.waits.clone()
     };
@@ -265,7 +265,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             Mode::Lockstep => seconds,
         };
         let cycles = match wait {
-            WaitMode::Spin => a.lockstep_cycles,
+            WaitMode::Spin | WaitMode::Hybrid => a.lockstep_cycles,
             WaitMode::Event => (a.lockstep_cycles / 10).max(100),
         };
         Item::Cell(CellSpec {
@@ -314,8 +314,10 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             )));
         }
         items.push(cell(WaitMode::Event, Mode::Lockstep, r, 0, true, secs));
+        items.push(cell(WaitMode::Hybrid, Mode::Lockstep, r, 0, true, secs));
         items.push(cell(WaitMode::Spin, Mode::Paced(1000), r, 0, true, secs));
         items.push(cell(WaitMode::Event, Mode::Paced(1000), r, 0, true, secs));
+        items.push(cell(WaitMode::Hybrid, Mode::Paced(1000), r, 0, true, secs));
         items.push(cell(WaitMode::Spin, Mode::Paced(10_000), r, 0, true, secs));
         return Ok(items);
     }
@@ -325,6 +327,8 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             let (ws, n) = match w {
                 WaitMode::Spin => ("spin", spin_iters),
                 WaitMode::Event => ("event", block_iters),
+                // No transport-only counterpart: its cells compare with spin and event.
+                WaitMode::Hybrid => continue,
             };
             items.push(bl("iceoryx2", ws, rt, 0, n));
             items.push(bl("uds", ws, rt, 0, n));

@@ -96,6 +96,7 @@ impl CellSpec {
             Mode::Lockstep => {
                 let per = match self.wait {
                     WaitMode::Spin => 3e-6,
+                    WaitMode::Hybrid => 10e-6,
                     WaitMode::Event => 120e-6,
                 };
                 self.cycles as f64 * per
@@ -151,6 +152,9 @@ pub struct CellResult {
     pub monitor_feed_dropped: u64,
     /// 1-minute load average at the start of the cell.
     pub load1: f64,
+    /// CPU time per second of run, % of one core: plant, controller, monitors (summed).
+    #[serde(default)]
+    pub cpu: shared::report::CpuCost,
     pub round_trip_ns: Summary,
     pub transport_out_ns: Summary,
     pub compute_ns: Summary,
@@ -207,6 +211,8 @@ struct PlantFigures {
     interrupted: bool,
     #[serde(default)]
     monitor_feed_dropped: u64,
+    #[serde(default)]
+    cpu_pct: f64,
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
@@ -357,6 +363,7 @@ pub fn run_cell(
     for m in 0..spec.monitors {
         if let Some(r) = read_json::<MonitorReport>(&tmp.join(format!("monitor{m}.json"))) {
             result.monitor_lost_samples += r.lost_samples;
+            result.cpu.monitor_pct += r.cpu_pct;
         }
     }
     let _ = std::fs::remove_dir_all(&tmp);
@@ -371,6 +378,7 @@ pub fn run_cell(
             };
             result.deadline_misses = p.deadline_misses;
             result.monitor_feed_dropped = p.monitor_feed_dropped;
+            result.cpu.plant_pct = p.cpu_pct;
             result.fallback_cycles = p.fallback_cycles;
             result.rejected_torques = p.rejected_torques;
             result.interrupted = p.interrupted;
@@ -387,6 +395,7 @@ pub fn run_cell(
         }
     }
     if let Some(c) = c {
+        result.cpu.controller_pct = c.cpu_pct;
         if c.compute_ns.count > 0 {
             result.compute_ns = c.compute_ns;
         }

@@ -561,12 +561,12 @@ pub fn markdown(r: &BenchReport) -> String {
     );
     let _ = writeln!(
         m,
-        "| cell | cycles | cycles/s | round trip | transport out | compute | transport back | wake-up | period jitter | misses | gaps | stalls | steal | mon lost | load |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| cell | cycles | cycles/s | round trip | transport out | compute | transport back | wake-up | period jitter | misses | gaps | stalls | steal | mon lost | CPU % plant / ctrl / mon | load |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for c in &r.cells {
         let _ = writeln!(
             m,
-            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} |{}",
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} / {:.1} / {:.1} | {:.2} |{}",
             c.id,
             c.cycles,
             c.cycles_per_s,
@@ -585,6 +585,9 @@ pub fn markdown(r: &BenchReport) -> String {
             c.stalls,
             fmt_ns(c.steal_ns),
             c.monitor_lost_samples,
+            c.cpu.plant_pct,
+            c.cpu.controller_pct,
+            c.cpu.monitor_pct,
             c.load1,
             match (&c.failure, c.interrupted) {
                 (Some(e), true) => format!(" FAILED: {e}; partial figures"),

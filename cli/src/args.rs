@@ -15,16 +15,23 @@ pub enum WaitMode {
     /// Busy-poll: lowest latency, takes a whole core (pin the roles: `--pin`).
     Spin,
     /// Block on an iceoryx2 event (≈ 20–90 µs wake-up on a VM), leaves the core free.
-    /// The default: on a 2-core machine a spinning controller starves the plant's wake-ups.
-    #[default]
     Event,
+    /// The default: spin for a bounded, adaptive budget after publishing, then block
+    /// on the event; a paced controller sleeps until shortly before the next state is
+    /// due, then spins (rule: shared/src/wait.rs).
+    #[default]
+    Hybrid,
 }
+
+/// `--spin-budget-us` when not given: the cap of the hybrid wait's spin, µs.
+pub const DEFAULT_SPIN_BUDGET_US: f64 = 50.0;
 
 impl WaitMode {
     pub fn as_str(&self) -> &'static str {
         match self {
             WaitMode::Spin => "spin",
             WaitMode::Event => "event",
+            WaitMode::Hybrid => "hybrid",
         }
     }
 }
@@ -47,8 +54,11 @@ pub struct CommonArgs {
     #[arg(long)]
     pub lockstep: bool,
     /// How to wait for the peer's message.
-    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Hybrid)]
     pub wait: WaitMode,
+    /// Hybrid wait: spin at most this long before blocking, µs (adapts below it).
+    #[arg(long, value_name = "US", allow_negative_numbers = true)]
+    pub spin_budget_us: Option<f64>,
     /// Pin this process to CPU N.
     #[arg(long, value_name = "N")]
     pub cpu: Option<usize>,
@@ -87,7 +97,19 @@ impl CommonArgs {
         if self.lockstep {
             s.run.lockstep = true;
         }
+        self.spin_budget_ns()?;
         Ok(s)
+    }
+
+    /// The hybrid wait's spin cap, ns (`--spin-budget-us`, else the default).
+    pub fn spin_budget_ns(&self) -> Result<u64> {
+        let us = self.spin_budget_us.unwrap_or(DEFAULT_SPIN_BUDGET_US);
+        if !(us.is_finite() && (0.0..=1_000_000.0).contains(&us)) {
+            return Err(HiloError::Usage(format!(
+                "--spin-budget-us {us}: must be ≥ 0 and ≤ 1000000"
+            )));
+        }
+        Ok((us * 1e3) as u64)
     }
 
     /// The options as arguments again (the launcher forwards them to each role).
@@ -107,6 +129,9 @@ impl CommonArgs {
             a.push("--lockstep".into());
         }
         a.push(format!("--wait={}", self.wait.as_str()));
+        if let Some(b) = self.spin_budget_us {
+            a.push(format!("--spin-budget-us={b}"));
+        }
         if self.mlock {
             a.push("--mlock".into());
         }

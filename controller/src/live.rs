@@ -7,17 +7,18 @@ use std::time::Duration;
 
 use hilo_cli::args::{CommonArgs, WaitMode};
 use hilo_wire::cycle::{ControllerCycle, Event};
-use hilo_wire::messages::{role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
+use hilo_wire::messages::{flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
 use nalgebra::SVector;
-use shared::clock::now_ns;
+use shared::clock::{now_ns, sleep_until_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
 use shared::model::{RobotModel, Vec4, NDOF};
 use shared::report::{write_json, ControllerReport, Estimates};
 use shared::scenario::Scenario;
 use shared::signals;
+use shared::wait::SpinBudget;
 
 use crate::build::{with_law, BuildOptions, LawVisitor};
 use crate::law::{ControlError, ControlLaw, LawInput};
@@ -116,9 +117,62 @@ struct Ports {
     stats: Pub<StatsMsg>,
     torque_notify: Notif,
     state_listen: Option<Listen>,
+    /// Hybrid wait's state (None: `--wait spin|event`).
+    hybrid: Option<Hybrid>,
 }
 
-fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
+/// The hybrid wait for states. Lockstep (or before the first paced state): spin for
+/// the adaptive budget after the torque went out, then block. Paced: sleep until
+/// `margin` before the next state is due (the last tick + the tick interval seen on
+/// the wire), then spin until `after` past the due time, then block. Both budgets
+/// follow shared/src/wait.rs: `after` learns from when states arrive (after the torque
+/// went out, or after the due time), `margin` from this machine's sleep overshoot.
+struct Hybrid {
+    after: SpinBudget,
+    margin: SpinBudget,
+    prev_seq: u64,
+    prev_tick: u64,
+    /// Tick interval of the paced plant, ns (0 = not known yet, or lockstep).
+    period: u64,
+}
+
+impl Hybrid {
+    fn new(after_ns: u64, margin_ns: u64) -> Hybrid {
+        Hybrid {
+            after: SpinBudget::new(after_ns),
+            margin: SpinBudget::new(margin_ns),
+            prev_seq: 0,
+            prev_tick: 0,
+            period: 0,
+        }
+    }
+
+    /// When the state after `last` is due (0: not paced, or unknown).
+    #[inline]
+    fn due_after(&self, last: &StateMsg) -> u64 {
+        if self.period == 0 || last.flags & flags::LOCKSTEP != 0 || last.t_tick_ns == 0 {
+            return 0;
+        }
+        last.t_tick_ns + self.period
+    }
+
+    /// A state arrived at `now` (`from`: the due time, or when the wait started).
+    #[inline]
+    fn arrived(&mut self, s: &StateMsg, from: u64, now: u64) {
+        self.after.observe(now.saturating_sub(from));
+        if s.flags & flags::LOCKSTEP != 0 || s.t_tick_ns == 0 {
+            self.period = 0;
+        } else if s.seq == self.prev_seq + 1 && s.t_tick_ns > self.prev_tick && self.prev_tick != 0
+        {
+            self.period = s.t_tick_ns - self.prev_tick;
+        }
+        self.prev_seq = s.seq;
+        self.prev_tick = s.t_tick_ns;
+    }
+}
+
+fn open_ports(sess: &Session, common: &CommonArgs, sc: &Scenario) -> Result<Ports> {
+    let wait = common.wait;
     let n = |leaf: &str| session::service_name(&sess.name, leaf);
     let state_svc = sess.state()?;
     let torque_svc = sess.torque()?;
@@ -133,8 +187,15 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
         stats: session::publisher(&stats_svc, &n("stats"))?,
         torque_notify: session::notifier(&torque_ev, &n("torque"))?,
         state_listen: match wait {
-            WaitMode::Event => Some(session::listener(&state_ev, &n("state"))?),
+            WaitMode::Event | WaitMode::Hybrid => Some(session::listener(&state_ev, &n("state"))?),
             WaitMode::Spin => None,
+        },
+        hybrid: match wait {
+            WaitMode::Hybrid => Some(Hybrid::new(
+                common.spin_budget_ns()?,
+                (sc.run.spin_margin_us * 1e3) as u64,
+            )),
+            _ => None,
         },
     })
 }
@@ -152,9 +213,23 @@ enum Next {
 /// Wait for the newest state sample, copied into `rx` (`last_rx`: when the last one
 /// came, 0 = never). `rx` is the caller's: no 464-byte message is built or moved per
 /// cycle on the way to the law.
-fn next_state(ports: &Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) -> Result<Next> {
+fn next_state(ports: &mut Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) -> Result<Next> {
     let mut spins: u32 = 0;
     let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
+    // Hybrid: when to wake (paced), and until when to spin before blocking.
+    let (mut wake, from, spin_until) = match &ports.hybrid {
+        Some(h) => {
+            let due = h.due_after(rx);
+            if due != 0 {
+                let wake = due.saturating_sub(h.margin.budget_ns());
+                (wake, due, due.saturating_add(h.after.budget_ns()))
+            } else {
+                let t = now_ns();
+                (0, t, t.saturating_add(h.after.budget_ns()))
+            }
+        }
+        None => (0, 0, 0),
+    };
     loop {
         let mut got = false;
         // Drain: if we fell behind, answer the newest state, not a stale one. Only the
@@ -167,14 +242,33 @@ fn next_state(ports: &Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) ->
             got = true;
         }
         if got {
+            if let Some(h) = &mut ports.hybrid {
+                h.arrived(rx, from, now_ns());
+            }
             return Ok(Next::State);
         }
-        let check_now = match &ports.state_listen {
-            Some(l) => {
+        if wake != 0 {
+            // Paced hybrid: sleep until shortly before the state is due (once).
+            if now_ns() < wake {
+                sleep_until_ns(wake);
+                if let Some(h) = &mut ports.hybrid {
+                    h.margin.observe(now_ns().saturating_sub(wake));
+                }
+            }
+            wake = 0;
+            continue;
+        }
+        let block = match &ports.state_listen {
+            Some(_) if ports.hybrid.is_some() => now_ns() >= spin_until,
+            Some(_) => true,
+            None => false,
+        };
+        let check_now = match (&ports.state_listen, block) {
+            (Some(l), true) => {
                 let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
                 true
             }
-            None => {
+            _ => {
                 std::hint::spin_loop();
                 spins = spins.wrapping_add(1);
                 // Check the flags now and then (an atomic load: cheap, no syscall).
@@ -230,7 +324,7 @@ where
 {
     let common = &args.common;
     let sess = Session::join(&common.session, "controller")?;
-    let ports = open_ports(&sess, common.wait)?;
+    let ports = open_ports(&sess, common, sc)?;
     shared::realtime::apply("controller", common.cpu, common.fifo, common.mlock);
     eprintln!(
         "controller: session `{}`, {} on {}, waiting for the plant",
@@ -239,8 +333,10 @@ where
         model.name()
     );
     let mut c = Controller::new(model, law, sc, sess, ports);
+    let cpu = shared::cpu::CpuMeter::start();
     let outcome = c.serve(args);
-    let report = c.report();
+    let mut report = c.report();
+    report.cpu_pct = cpu.pct();
     c.write_report(&report, args)?;
     outcome
 }
@@ -293,7 +389,7 @@ where
         let mut last_rx: u64 = 0;
         let mut s = StateMsg::zeroed();
         loop {
-            match next_state(&self.ports, &self.sess, last_rx, &mut s)? {
+            match next_state(&mut self.ports, &self.sess, last_rx, &mut s)? {
                 Next::State => {}
                 Next::Stop => return Ok(()),
                 Next::PlantGone => {
@@ -447,6 +543,7 @@ where
             },
             manipulability_mean: self.means.manipulability_mean(),
             update_errors: self.update_errors,
+            cpu_pct: 0.0,
         }
     }
 

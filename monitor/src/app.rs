@@ -68,6 +68,7 @@ impl MonitorArgs {
 
 pub fn run(args: &MonitorArgs) -> Result<()> {
     let common = &args.common;
+    let cpu = shared::cpu::CpuMeter::start();
     // The scenario is only used to validate the options the launcher forwards.
     let sc = common.load_scenario()?;
     if !(args.interval.is_finite() && args.interval > 0.0) {
@@ -98,7 +99,8 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
     }
     let gaps = live.gaps;
     let recording = live.recording();
-    let report = live.finish()?;
+    let mut report = live.finish()?;
+    report.cpu_pct = cpu.pct();
     eprintln!(
         "monitor: done: {} states, {} torques, {} telemetry received, {} lost{}",
         report.states_received,

@@ -381,6 +381,7 @@ impl Live {
             telemetry_received: self.model.telemetry.received,
             // Telemetry seq gaps may be states the controller skipped; state gaps are ours.
             lost_samples: self.model.states.lost,
+            cpu_pct: 0.0,
         };
         if let Some(r) = self.rec.take() {
             r.finish(&[

@@ -20,6 +20,7 @@ use shared::params::RobotParams;
 use shared::report::{write_json, PlantReport};
 use shared::scenario::Scenario;
 use shared::signals;
+use shared::wait::SpinBudget;
 
 use crate::external_force::{joint_torque, ForceProfile};
 use crate::fallback::{validate, Applied, Fallback, Fault};
@@ -76,9 +77,11 @@ struct Ports {
     stats: Pub<StatsMsg>,
     state_notify: Notif,
     torque_listen: Option<Listen>,
+    /// Hybrid wait: how long to spin for the torque before blocking on its event.
+    hybrid: Option<SpinBudget>,
 }
 
-fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
+fn open_ports(sess: &Session, wait: WaitMode, spin_budget_ns: u64) -> Result<Ports> {
     let n = |leaf: &str| session::service_name(&sess.name, leaf);
     let state_svc = sess.state()?;
     let torque_svc = sess.torque()?;
@@ -92,9 +95,12 @@ fn open_ports(sess: &Session, wait: WaitMode) -> Result<Ports> {
         stats: session::publisher(&stats_svc, &n("stats"))?,
         state_notify: session::notifier(&state_ev, &n("state"))?,
         torque_listen: match wait {
-            WaitMode::Event => Some(session::listener(&torque_ev, &n("torque"))?),
+            WaitMode::Event | WaitMode::Hybrid => {
+                Some(session::listener(&torque_ev, &n("torque"))?)
+            }
             WaitMode::Spin => None,
         },
+        hybrid: (wait == WaitMode::Hybrid).then(|| SpinBudget::new(spin_budget_ns)),
     })
 }
 
@@ -192,7 +198,7 @@ where
 {
     let common = &args.common;
     let sess = Session::join(&common.session, "plant")?;
-    let ports = open_ports(&sess, common.wait)?;
+    let ports = open_ports(&sess, common.wait, common.spin_budget_ns()?)?;
     let plan = Plan::new(sc, args);
     let run_id = now_ns();
     // The tap publishes the info (latched) and feeds the monitors; it starts before this
@@ -201,11 +207,13 @@ where
     shared::realtime::apply("plant", common.cpu, common.fifo, common.mlock);
     let steal0 = steal_ns().unwrap_or(0);
     let wall0 = now_ns();
+    let cpu = shared::cpu::CpuMeter::start();
     let mut p = Plant::new(model, sc, plan, sess, ports, tap, run_id);
     p.announce();
     let interrupted = p.run_cycles()?;
     let tap_stats = p.publish_final();
-    let report = p.report(interrupted, steal0, wall0, tap_stats);
+    let mut report = p.report(interrupted, steal0, wall0, tap_stats);
+    report.cpu_pct = cpu.pct();
     p.write_outputs(&report, args)
 }
 
@@ -385,9 +393,17 @@ where
         let first_send = self.state.t_pub_ns;
         let mut last_send = first_send;
         self.prev_rtt = 0;
+        let spin_until = match &self.ports.hybrid {
+            Some(b) => first_send.saturating_add(b.budget_ns()),
+            None => 0,
+        };
         loop {
             self.drain_torques();
             if self.cycle.answered() {
+                if let Some(b) = &mut self.ports.hybrid {
+                    // The wait since the state went out (re-sends included).
+                    b.observe(self.prev_rtt);
+                }
                 return Ok(true);
             }
             let now = now_ns();
@@ -409,14 +425,15 @@ where
                 self.send_state()?;
                 last_send = self.state.t_pub_ns;
             }
-            self.idle();
+            self.idle(now < spin_until);
         }
     }
 
     /// Between polls: block on the torque event, or spin (sleep before the first
-    /// answer: nobody is in a hurry, don't burn a core).
-    fn idle(&self) {
+    /// answer: nobody is in a hurry, don't burn a core). Hybrid: spin while `in_budget`.
+    fn idle(&self, in_budget: bool) {
         match &self.ports.torque_listen {
+            Some(_) if in_budget => std::hint::spin_loop(),
             Some(l) => {
                 let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
             }
@@ -653,6 +670,7 @@ where
             period_jitter_ns: h.jitter.summary(),
             monitor_feed_batches: tap.batches,
             monitor_feed_dropped: tap.dropped,
+            cpu_pct: 0.0,
             interrupted,
         }
     }

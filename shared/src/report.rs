@@ -52,6 +52,10 @@ pub struct PlantReport {
     /// stalled): monitors saw them as sequence gaps. The loop itself lost nothing.
     #[serde(default)]
     pub monitor_feed_dropped: u64,
+    /// The plant process's CPU time (user + sys, all threads) per second of run, % of
+    /// one core.
+    #[serde(default)]
+    pub cpu_pct: f64,
     pub interrupted: bool,
 }
 
@@ -113,6 +117,9 @@ pub struct ControllerReport {
     /// was sent and the plant's fallback covered them.
     #[serde(default)]
     pub update_errors: u64,
+    /// CPU time per second of run, % of one core.
+    #[serde(default)]
+    pub cpu_pct: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -122,6 +129,17 @@ pub struct MonitorReport {
     pub telemetry_received: u64,
     /// Samples the monitor missed (sequence gaps); the loop never waited for it.
     pub lost_samples: u64,
+    /// CPU time per second of run, % of one core.
+    #[serde(default)]
+    pub cpu_pct: f64,
+}
+
+/// Each role's CPU time per second of run, % of one core (0: the role left no report).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct CpuCost {
+    pub plant_pct: f64,
+    pub controller_pct: f64,
+    pub monitor_pct: f64,
 }
 
 /// The run summary (`hilo run --summary PATH`): the plant's report, flattened so its
@@ -148,6 +166,9 @@ pub struct RunSummary {
     /// Cycles the controller's law refused (see `ControllerReport::update_errors`).
     #[serde(default)]
     pub update_errors: u64,
+    /// CPU cost of the roles (`cpu.plant_pct`, `cpu.controller_pct`, `cpu.monitor_pct`).
+    #[serde(default)]
+    pub cpu: CpuCost,
     /// Set when a role failed; names it and says why.
     pub failure: Option<String>,
     /// The scenario's `[expect]` checks, evaluated on this summary.
