@@ -81,6 +81,7 @@ impl MonitorArgs {
 
 pub fn run(args: &MonitorArgs) -> Result<()> {
     let common = &args.common;
+    let cpu = shared::cpu::CpuMeter::start();
     // The scenario validates the options the launcher forwards and describes the run
     // in a recording's metadata.
     let sc = common.load_scenario()?;
@@ -112,7 +113,8 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
     }
     let gaps = live.gaps;
     let recording = live.recording();
-    let report = live.finish()?;
+    let mut report = live.finish()?;
+    report.cpu_pct = cpu.pct();
     eprintln!(
         "monitor: done: {} states, {} torques, {} telemetry received, {} lost{}",
         report.states_received,
