@@ -7,10 +7,11 @@ use common::*;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// The example's binary next to `hilo` (same profile); built on demand.
+/// The example's binary next to `hilo` (same profile), brought up to date first (a
+/// stale one from before a change of the controller flags would fail for that reason).
 fn own_controller() -> PathBuf {
     let bin = PathBuf::from(hilo()).with_file_name("own-controller");
-    if !bin.exists() {
+    {
         let release = PathBuf::from(hilo()).parent().unwrap().ends_with("release");
         let mut cmd = std::process::Command::new(env!("CARGO"));
         cmd.args(["build", "-p", "own-controller", "--bin", "own-controller"]);
