@@ -3,7 +3,7 @@
 
 Builds the planar 4-DOF arm (seed 001) and the Quanser 4-DOF arm (seed 000) as
 rigid-body chains with Pinocchio -- from the physical conventions/chain tables in
-shared/notes/seed-errata.md and DESIGN.md section 3, never from a printed closed-form
+docs/models.md ("Errata of the printed equations") and docs/design.md §3, never from a printed closed-form
 equation -- evaluates them at seeded random states and writes
 shared/tests/data/reference.json, which `shared/tests/reference_pinocchio.rs` compares
 against the Rust closed-form models.
@@ -31,7 +31,7 @@ OUT = os.path.join(
 )
 
 # Seed 001, Tables 2.1-2.4: link length l (m), mass m (kg), moment of inertia I about
-# the CoM (kg m^2). The tables give no CoM distance: lc = l / 2 (DESIGN.md section 3).
+# the CoM (kg m^2). The tables give no CoM distance: lc = l / 2 (docs/design.md §3).
 PLANAR_TABLES = {
     "table-2.1": {"l": [1.05, 0.96, 0.94, 0.92], "m": [3.0, 1.75, 1.02, 0.98], "I": [0.12, 0.07, 0.04, 0.03]},
     "table-2.2": {"l": [0.95, 1.1, 0.49, 0.88], "m": [1.1, 0.87, 0.56, 0.77], "I": [0.12, 0.17, 0.15, 0.19]},
@@ -81,7 +81,7 @@ def build_planar4(p):
 
 
 def build_quanser4(p):
-    """The physical chain of shared/notes/seed-errata.md (seed 000), gravity -z."""
+    """The physical chain of docs/models.md, "Errata" (seed 000), gravity -z."""
     model = pin.Model()
     eye = np.eye(3)
     # joint 1 (waist): about +z at the world origin
