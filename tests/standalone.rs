@@ -26,7 +26,8 @@ fn cites_an_issue(line: &str) -> bool {
     })
 }
 
-/// Every `.rs`, `.md` and `.toml` file under `dir`, skipping build output and git.
+/// Every `.rs`, `.md`, `.toml`, `.py` and `.sh` file under `dir`, skipping build output,
+/// git and installed environments.
 fn files(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(rd) = std::fs::read_dir(dir) else {
         return;
@@ -35,10 +36,13 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
         let p = e.path();
         let name = e.file_name().to_string_lossy().into_owned();
         if p.is_dir() {
-            if name != "target" && name != ".git" {
+            if !["target", ".git", ".venv", "node_modules"].contains(&name.as_str()) {
                 files(&p, out);
             }
-        } else if [".rs", ".md", ".toml"].iter().any(|x| name.ends_with(x)) {
+        } else if [".rs", ".md", ".toml", ".py", ".sh"]
+            .iter()
+            .any(|x| name.ends_with(x))
+        {
             out.push(p);
         }
     }
