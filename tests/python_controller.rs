@@ -496,14 +496,6 @@ fn observer(
     })
 }
 
-fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
-    let t = Instant::now();
-    while !f() {
-        assert!(t.elapsed() < timeout, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 #[test]
 fn a_killed_python_controller_is_survived_by_the_plant_and_a_restarted_one_takes_over() {
     let Some(py) = python() else { return };

@@ -1,38 +1,8 @@
 //! The offline tools as a user runs them: `plant dynamics` and `plant simulate`.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
-
-fn plant() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_plant"))
-}
-
-fn dynamics(args: &[&str], stdin: &str) -> Output {
-    let mut child = plant()
-        .arg("dynamics")
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn plant");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
-}
-
-fn nums(v: &serde_json::Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("missing {key}"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
+mod common;
+use common::{dynamics, nums, plant};
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -1,41 +1,10 @@
 //! `plant dynamics --urdf` and `plant simulate --urdf` as a user runs them.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+mod common;
+use common::{dynamics, nums, plant};
 
 const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models");
 const REFERENCE: &str = include_str!("../../model/tests/data/reference_urdf.json");
-
-fn plant() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_plant"))
-}
-
-fn dynamics(args: &[&str], stdin: &str) -> Output {
-    let mut child = plant()
-        .arg("dynamics")
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn plant");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
-}
-
-fn nums(v: &serde_json::Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("missing {key}"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 #[test]
 fn dynamics_on_the_panda_matches_pinocchio_and_is_consistent() {

@@ -156,3 +156,12 @@ pub fn session_leftovers(session: &str) -> Vec<String> {
     out.sort();
     out
 }
+
+/// Poll `f` every 2 ms until it holds; fail the test naming `what` after `timeout`.
+pub fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
+    let t = Instant::now();
+    while !f() {
+        assert!(t.elapsed() < timeout, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}

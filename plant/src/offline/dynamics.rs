@@ -52,21 +52,21 @@ struct InputLine {
     qdd: [f64; 4],
 }
 
-/// One output line.
+/// One output line (the same contract for `--robot` and `--urdf`: matrices row-major).
 #[derive(Serialize, Debug)]
 #[serde(rename_all = "snake_case")]
-struct OutputLine {
-    tau: Vec<f64>,
+pub(crate) struct OutputLine {
+    pub(crate) tau: Vec<f64>,
     #[serde(rename = "M")]
-    m: Vec<f64>,
-    cqd: Vec<f64>,
-    g: Vec<f64>,
-    x_ee: Vec<f64>,
+    pub(crate) m: Vec<f64>,
+    pub(crate) cqd: Vec<f64>,
+    pub(crate) g: Vec<f64>,
+    pub(crate) x_ee: Vec<f64>,
     #[serde(rename = "J")]
-    j: Vec<f64>,
+    pub(crate) j: Vec<f64>,
     #[serde(rename = "Y")]
-    y: Vec<f64>,
-    theta: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    pub(crate) theta: Vec<f64>,
 }
 
 pub fn run(args: &DynamicsArgs) -> Result<()> {

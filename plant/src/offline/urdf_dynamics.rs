@@ -7,7 +7,9 @@
 use std::io::{BufRead, Write};
 
 use hilo_model::rbd::{self, Data, Model};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
+
+use crate::offline::dynamics::OutputLine;
 use shared::error::{HiloError, Result};
 
 #[derive(Deserialize, Debug)]
@@ -16,21 +18,6 @@ struct InputLine {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
-}
-
-#[derive(Serialize, Debug)]
-struct OutputLine {
-    tau: Vec<f64>,
-    #[serde(rename = "M")]
-    m: Vec<f64>,
-    cqd: Vec<f64>,
-    g: Vec<f64>,
-    x_ee: Vec<f64>,
-    #[serde(rename = "J")]
-    j: Vec<f64>,
-    #[serde(rename = "Y")]
-    y: Vec<f64>,
-    theta: Vec<f64>,
 }
 
 /// Loads a URDF chain, as a one-line configuration error naming file, element, reason.
