@@ -18,7 +18,7 @@ for i in $(seq 1 "$runs"); do
     bin=$a; [ "$side" = B ] && bin=$b
     s="ab-$side-$i-$$"
     "$bin" run --lockstep --wait spin --pin --duration "$dur" --headless \
-      --session "$s" --summary "$out/$side-$i.json" >/dev/null 2>&1
+      --session "$s" --summary "$out/$side-$i.json" ${AB_EXTRA:-} >/dev/null 2>&1
     "$bin" clean --session "$s" >/dev/null 2>&1 || true
     python3 -c "import json,sys; r=json.load(open(sys.argv[1]))['round_trip_ns']; print(sys.argv[2], sys.argv[3], r['p50'], r['p99'])" \
       "$out/$side-$i.json" "$side" "$i"
