@@ -5,7 +5,9 @@
 #   .venv/          python3 -m venv, with ./python (the `hilo` package), iceoryx2 0.10.0
 #                   and numpy installed; re-installed when python/ changed since
 #   HILO_PYTHON     that venv's python, for tests/python_controller.rs
-#   own-controller  the Rust SDK example, built in release for scenarios/own-controller-pd.toml
+#   own-controller  the Rust SDK example that scenarios/own-controller-pd.toml runs from
+#                   target/debug: `cargo test --workspace` builds it (the example has
+#                   integration tests of its own), before any test runs
 #   PATH            .venv/bin first, so a scenario's `command` that runs a Python
 #                   controller (`#!/usr/bin/env python3`) finds the package
 set -euo pipefail
@@ -28,10 +30,6 @@ if [ "$(cat "$venv/.hilo-python-stamp" 2>/dev/null)" != "$stamp" ] \
     rm -rf python/build python/*.egg-info
     echo "$stamp" > "$venv/.hilo-python-stamp"
 fi
-
-# scenarios/own-controller-pd.toml runs the Rust SDK example as its controller, from
-# target/release (where a user's `cargo build --release -p own-controller` puts it).
-cargo build --release --quiet -p own-controller
 
 export HILO_PYTHON=$venv/bin/python
 export PATH=$venv/bin:$PATH

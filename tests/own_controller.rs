@@ -7,29 +7,35 @@ use common::*;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// The example's binary next to `hilo` (same profile), brought up to date first (a
-/// stale one from before a change of the controller flags would fail for that reason).
+/// The example's binary next to `hilo`, brought up to date first (a stale one from
+/// before a change of the controller flags would fail for that reason). Built with the
+/// profile `hilo` was built with: under `cargo test` that is the `test` profile, which
+/// `cargo test --workspace` has already used for it (the example has tests of its own),
+/// so this is a no-op there.
 fn own_controller() -> PathBuf {
     let bin = PathBuf::from(hilo()).with_file_name("own-controller");
-    {
-        let release = PathBuf::from(hilo()).parent().unwrap().ends_with("release");
-        let mut cmd = std::process::Command::new(env!("CARGO"));
-        cmd.args(["build", "-p", "own-controller", "--bin", "own-controller"]);
-        if release {
-            cmd.arg("--release");
-        }
-        assert!(
-            cmd.status().unwrap().success(),
-            "cannot build own-controller"
-        );
-    }
+    let release = PathBuf::from(hilo()).parent().unwrap().ends_with("release");
+    let mut cmd = std::process::Command::new(env!("CARGO"));
+    cmd.args([
+        "build",
+        "--quiet",
+        "-p",
+        "own-controller",
+        "--bin",
+        "own-controller",
+    ]);
+    cmd.args(["--profile", if release { "release" } else { "test" }]);
+    assert!(
+        cmd.status().unwrap().success(),
+        "cannot build own-controller"
+    );
     bin
 }
 
 /// The committed scenario with `command` pointing at `bin` (and `extra` flags).
 fn scenario_with(bin: &std::path::Path, extra: &str, tag: &str) -> PathBuf {
     let text = std::fs::read_to_string(root().join("scenarios/own-controller-pd.toml")).unwrap();
-    let line = r#"command = ["../target/release/own-controller", "--kp", "800", "--kd", "100"]"#;
+    let line = r#"command = ["../target/debug/own-controller", "--kp", "800", "--kd", "100"]"#;
     assert!(text.contains(line), "scenario's command line changed");
     let text = text.replace(line, &format!("command = [\"{}\"{extra}]", bin.display()));
     let path = tmpdir(tag).join("own.toml");
