@@ -85,8 +85,11 @@ fn urdf(args: &UrdfArgs) -> Result<()> {
     };
     let text = seed_urdf(&params, &name);
     match &args.out {
-        Some(path) => std::fs::write(path, text)
-            .map_err(|e| HiloError::Io(format!("cannot write `{path}`: {e}"))),
+        Some(path) => std::fs::write(path, text).map_err(|source| HiloError::File {
+            path: path.into(),
+            action: "cannot write",
+            source,
+        }),
         None => {
             print!("{text}");
             Ok(())

@@ -57,7 +57,11 @@ type Table = (Vec<String>, Vec<BTreeMap<String, String>>);
 /// Write the CSVs; returns the files written.
 pub fn export_csv(file: &Path, dir: &Path) -> Result<Vec<PathBuf>> {
     let (raw, _) = read_raw(file)?;
-    std::fs::create_dir_all(dir).map_err(|e| HiloError::Io(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|source| HiloError::File {
+        path: dir.to_path_buf(),
+        action: "cannot create folder",
+        source,
+    })?;
     // topic → rows of (column, cell); the column order is that of first appearance.
     let mut tables: BTreeMap<String, Table> = BTreeMap::new();
     for m in &raw {
@@ -75,7 +79,11 @@ pub fn export_csv(file: &Path, dir: &Path) -> Result<Vec<PathBuf>> {
     for (topic, (cols, rows)) in tables {
         let name = topic.trim_start_matches('/').replace('/', "_");
         let path = dir.join(format!("{name}.csv"));
-        let ioerr = |e: std::io::Error| HiloError::Io(format!("{}: {e}", path.display()));
+        let ioerr = |source| HiloError::File {
+            path: path.clone(),
+            action: "cannot write CSV",
+            source,
+        };
         let f = std::fs::File::create(&path).map_err(ioerr)?;
         let mut w = std::io::BufWriter::new(f);
         writeln!(w, "{}", cols.join(",")).map_err(ioerr)?;

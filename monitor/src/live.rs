@@ -150,8 +150,11 @@ impl Live {
             None => None,
         };
         if let Some(p) = &out.ready_file {
-            std::fs::write(p, b"ready\n")
-                .map_err(|e| HiloError::Io(format!("{}: {e}", p.display())))?;
+            std::fs::write(p, b"ready\n").map_err(|source| HiloError::File {
+                path: p.clone(),
+                action: "cannot write the ready file",
+                source,
+            })?;
         }
         let recording = out.record.is_some() || out.hlog.is_some();
         Ok(Live {

@@ -96,7 +96,10 @@ impl Tap {
                     }
                 }
             })
-            .map_err(|e| HiloError::Io(format!("cannot start the monitor tap thread: {e}")))?;
+            .map_err(|source| HiloError::Spawn {
+                role: "the monitor tap thread".into(),
+                source,
+            })?;
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(Tap {
                 ring,

@@ -101,8 +101,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         return crate::offline::urdf_simulate::run(args, file, steps as u64);
     };
     let robot = load_robot(&args.robot, args.params.as_deref())?;
-    let file = std::fs::File::create(&args.out)
-        .map_err(|e| HiloError::Io(format!("cannot create `{}`: {e}", args.out)))?;
+    let file = std::fs::File::create(&args.out).map_err(|source| HiloError::File {
+        path: args.out.clone().into(),
+        action: "cannot create",
+        source,
+    })?;
     let mut out = std::io::BufWriter::new(file);
     let plan = Plan {
         q0,

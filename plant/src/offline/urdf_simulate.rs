@@ -85,8 +85,11 @@ pub fn run(args: &SimulateArgs, file: &str, steps: u64) -> Result<()> {
     let mut q = parse_state("--q0", args.q0.as_deref().unwrap_or(&zeros), n)?;
     let mut qd = parse_state("--qd0", args.qd0.as_deref().unwrap_or(&zeros), n)?;
     let mut data = Data::new(&model);
-    let f = std::fs::File::create(&args.out)
-        .map_err(|e| HiloError::Io(format!("cannot create `{}`: {e}", args.out)))?;
+    let f = std::fs::File::create(&args.out).map_err(|source| HiloError::File {
+        path: args.out.clone().into(),
+        action: "cannot create",
+        source,
+    })?;
     let mut out = std::io::BufWriter::new(f);
     let io = |e: std::io::Error| HiloError::Io(format!("writing `{}`: {e}", args.out));
     let header: Vec<String> = std::iter::once("t".to_string())
