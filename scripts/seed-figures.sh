@@ -57,5 +57,6 @@ for run in manipulability:with-subtask manipulability-nosubtask:without-subtask;
         echo "seed-figures: wrote docs/figures/arm-manipulability-${run##*:}.gif"
     fi
 done
-# iceoryx2 leaves one small management file per session prefix (by design).
+# A clean run leaves nothing in /dev/shm; a failed or killed one may leave its
+# session's files (and its `-nosub` comparison session's): remove this script's.
 rm -f /dev/shm/hilo_fig$$-*

@@ -199,7 +199,10 @@ fn verdict(
 /// A test session is used once: remove what a killed run may have left of it (and
 /// of its Ψ = 0 comparison session).
 fn remove_management_files(session: &str) {
-    for s in [session.to_string(), format!("{session}-nosub")] {
+    for s in [
+        session.to_string(),
+        shared::leftovers::comparison_session(session),
+    ] {
         shared::leftovers::remove_if_unused(&s);
     }
 }

@@ -481,6 +481,20 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         ));
     }
     let cfg = claim_session(&common.session)?;
+    let code = run_claimed(args, &sc, &common, &cfg);
+    // Nothing of a finished session stays behind, not even iceoryx2's management
+    // file: also when the run failed after its roles had started (an early `?`).
+    shared::leftovers::remove_if_unused(&common.session);
+    code
+}
+
+/// The run proper, in a claimed session: roles, supervision, reports, summary.
+fn run_claimed(
+    args: &RunArgs,
+    sc: &Scenario,
+    common: &CommonArgs,
+    cfg: &iceoryx2::config::Config,
+) -> Result<i32> {
     signals::install();
     let exe = std::env::current_exe()
         .map_err(|e| HiloError::file("/proc/self/exe", "cannot find own executable", e))?;
@@ -488,11 +502,11 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     // Without --headless the monitor shows the live view on this terminal (it falls
     // back to status lines itself when there is no TTY).
     let tui = !args.headless && !args.no_monitor && std::io::stdout().is_terminal();
-    let mut roles = start_roles(args, &sc, &common, &exe, &dir, tui)?;
+    let mut roles = start_roles(args, sc, common, &exe, &dir, tui)?;
     let t_start = Instant::now();
     let mut ending = supervise_roles(&mut roles);
     // Whatever happened, leave the session clean for the next run.
-    let _ = cleanup_dead_nodes(&cfg);
+    let _ = cleanup_dead_nodes(cfg);
     let reports = read_reports(&roles, &mut ending);
     if tui {
         for name in ["plant", "controller"] {
@@ -503,10 +517,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     }
     drop(dir);
     let wall_s = t_start.elapsed().as_secs_f64();
-    let code = finish_run(args, &sc, &common, reports, wall_s, ending);
-    // Nothing of a finished session stays behind, not even iceoryx2's management file.
-    shared::leftovers::remove_if_unused(&common.session);
-    code
+    finish_run(args, sc, common, reports, wall_s, ending)
 }
 
 /// From the reports to the exit code: summary, comparison run, expectations, output.
@@ -668,7 +679,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 
     let path = dir.join("summary.json");
     let second = RunArgs {
         // Session names have at most 32 characters.
-        session: format!("{}-nosub", &session[..session.len().min(26)]),
+        session: shared::leftovers::comparison_session(session),
         no_subtask: true,
         summary: Some(path.clone()),
         record: None,

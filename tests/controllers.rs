@@ -35,7 +35,7 @@ fn run_scenario(tag: &str, scenario: &str) -> serde_json::Value {
     let out = run(&args, Duration::from_secs(180));
     assert!(out.status.success(), "{}", describe(&out));
     remove_session_files(&s);
-    remove_session_files(&format!("{}-nosub", &s[..s.len().min(26)]));
+    remove_session_files(&shared::leftovers::comparison_session(&s));
     let v = summary(&sum);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(

@@ -41,6 +41,17 @@ pub fn remove_if_unused(session: &str) -> bool {
     session_files(session).is_empty()
 }
 
+/// The session of a run's Ψ = 0 comparison run (`[run] compare_without_subtask`):
+/// `<session>-nosub`, the session cut so that the name keeps to 32 characters. The
+/// launcher, `hilo test` and the tests clean it up under this one name.
+pub fn comparison_session(session: &str) -> String {
+    let mut end = session.len().min(26);
+    while !session.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{}-nosub", &session[..end])
+}
+
 /// The `--session` a role was started with (`--session=S` or `--session S`), or the
 /// default session when the arguments name none.
 pub fn session_in_args<S: AsRef<str>>(args: &[S]) -> String {
@@ -61,6 +72,15 @@ pub fn session_in_args<S: AsRef<str>>(args: &[S]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_comparison_session_is_a_valid_name() {
+        assert_eq!(comparison_session("lab"), "lab-nosub");
+        let long = "a".repeat(32);
+        let c = comparison_session(&long);
+        assert_eq!(c, format!("{}-nosub", "a".repeat(26)));
+        assert!(crate::session::validate_session_name(&c).is_ok());
+    }
 
     #[test]
     fn the_session_is_read_from_either_spelling() {
