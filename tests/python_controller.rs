@@ -153,7 +153,7 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
             align_of::<TorqueMsg>(),
         ),
         (
-            "hilo::Telemetry/v2",
+            "hilo::Telemetry/v3",
             size_of::<TelemetryMsg>(),
             align_of::<TelemetryMsg>(),
         ),
@@ -216,7 +216,7 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
     );
     same_offsets!(
         TelemetryMsg,
-        "hilo::Telemetry/v2",
+        "hilo::Telemetry/v3",
         [
             seq,
             t_sim,
@@ -231,7 +231,8 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
             task_err,
             q_des,
             joint_err,
-            theta_hat
+            theta_hat,
+            x_m
         ]
     );
     same_offsets!(

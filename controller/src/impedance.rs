@@ -12,6 +12,9 @@
 //! s → 0, then `d/dt X̃ = −λ₁X̃` and X → X_m, so the steady deflection under a constant
 //! force is `f/k`. The null-space part of q̇_r is zero, so `−K s` damps any
 //! null-space motion (the null-space damping).
+//!
+//! The degraded form `no-inertia` (`τ = G − K s − Jᵀ f_ext`: no `M q̈_r + C q̇_r`)
+//! exists only so that tests can check that the scenario's expectations notice it.
 
 use nalgebra::{SVector, Vector2};
 use shared::model::{RobotModel, Vec4};
@@ -94,6 +97,11 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
         "impedance"
     }
 
+    /// X_m after the last update (none before the first update of a run).
+    fn reference_model_position(&self) -> Option<[f64; 3]> {
+        self.t_prev.map(|_| [self.x_m[0], self.x_m[1], 0.0])
+    }
+
     /// The reference model restarts at rest where the arm is at the next update
     /// (not where the last run left it).
     fn start(&mut self, _initial: &LawInput) {
@@ -145,6 +153,12 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
                 self.model.regressor(q, qd, &qr_d, &qr_dd) * self.theta
                     - self.ks.component_mul(&s)
                     - j.transpose() * f
+            }
+            // Degraded: gravity compensation and the same −K s, −Jᵀf; what the arm's
+            // inertia does to the tip is left uncompensated.
+            ImpedanceForm::NoInertia => {
+                let s = qd - p.jp * xr_d;
+                self.model.gravity(q) - self.ks.component_mul(&s) - j.transpose() * f
             }
             // Eq. 11 as printed, J⁻¹ read as J⁺ (so `J J⁻¹ Ẋ_r` is Ẋ_r), X_eq constant:
             // `a = J⁺(−(c/m)Ẋ − (k/m)(X − X_eq) + λ₂²X̃ − Ẋ_r)`, `v = J⁺Ẋ_r`,
@@ -215,5 +229,36 @@ mod tests {
         assert!((tau - expected).amax() < 1e-9, "{tau:?} vs {expected:?}");
         let tau_std = std_law.update(&inp, 1e-3).unwrap().tau;
         assert!((tau - tau_std).amax() > 1e-3);
+    }
+
+    /// The degraded form at the first update (X_m = X, Ẋ_m = 0, so Ẋ_r = 0 and s = q̇)
+    /// is `G − K q̇ − Jᵀf`; the law publishes X_m once it has one, and X_m starts at X.
+    #[test]
+    fn no_inertia_form_is_gravity_minus_k_s_and_x_m_is_published() {
+        let m = Planar4::new(Planar4Params::preset("table-2.3").unwrap());
+        let rm = ReferenceModel {
+            mass: 1.0,
+            damping: 20.0,
+            stiffness: 100.0,
+        };
+        let inp = LawInput {
+            t: 0.0,
+            q: Vec4::new(0.39, 0.31, 0.29, 0.39),
+            qd: Vec4::new(0.1, -0.2, 0.15, 0.05),
+            f_ext: [3.0, -2.0, 0.0],
+        };
+        let ks = [100.0, 50.0, 20.0, 10.0];
+        let mut law = Impedance::new(m.clone(), ks, 10.0, &rm, [1.8, 2.6])
+            .with_form(ImpedanceForm::NoInertia);
+        law.start(&inp);
+        assert_eq!(law.reference_model_position(), None);
+        let tau = law.update(&inp, 1e-3).unwrap().tau;
+        let f = Vector2::new(3.0, -2.0);
+        let expected = m.gravity(&inp.q)
+            - Vec4::from(ks).component_mul(&inp.qd)
+            - m.jacobian(&inp.q).transpose() * f;
+        assert!((tau - expected).amax() < 1e-9, "{tau:?} vs {expected:?}");
+        let x = m.forward_kinematics(&inp.q);
+        assert_eq!(law.reference_model_position(), Some([x[0], x[1], 0.0]));
     }
 }

@@ -99,6 +99,12 @@ pub trait ControlLaw {
     fn theta_hat_dot_norm(&self) -> f64 {
         0.0
     }
+    /// Position X_m of the law's reference model after the last update (the
+    /// impedance law's eq. 10 state: the trajectory its tip is made to follow); `None`
+    /// for laws without one. Published as telemetry `x_m` (NaN when `None`).
+    fn reference_model_position(&self) -> Option<[f64; 3]> {
+        None
+    }
     /// The law's Lyapunov function at its last update, given the true parameters Θ
     /// (which only the caller knows): adaptive laws return
     /// `½ sᵀM(q)s + ½ Θ̃ᵀΓ⁻¹Θ̃` (+ their task term). `None` for laws without one, or

@@ -581,6 +581,11 @@ where
         let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
         let je: [f64; NDOF] = std::array::from_fn(|i| tel.joint_err[i]);
         self.tracking.push(&je, task_err);
+        if tel.x_m[0].is_finite() {
+            // How far the tip is from the reference model it is made to follow.
+            let d = SVector::<f64, TD>::from_fn(|i, _| tel.x[i] - tel.x_m[i]).norm();
+            self.tracking.push_model_err(d);
+        }
         self.means.push(
             input.t,
             tel.theta_hat_dot_norm,
@@ -694,6 +699,7 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
         tel.x_des[i] = xd[i];
         tel.task_err[i] = xd[i] - xe[i];
     }
+    tel.x_m = law.reference_model_position().unwrap_or([f64::NAN; 3]);
     tel.manipulability = shared::model::manipulability(&model.jacobian(&x.q));
     tel.set_theta_hat(law.theta_hat());
     tel.theta_hat_dot_norm = law.theta_hat_dot_norm();

@@ -18,6 +18,9 @@ pub struct TrackingWindow {
     total: u64,
     rate_hz: f64,
     last_task: f64,
+    /// Σ‖X − X_m‖² and its count over the whole run (laws with a reference model).
+    model_sq: f64,
+    model_n: u64,
 }
 
 impl TrackingWindow {
@@ -31,6 +34,8 @@ impl TrackingWindow {
             total: 0,
             rate_hz,
             last_task: 0.0,
+            model_sq: 0.0,
+            model_n: 0,
         }
     }
 
@@ -55,6 +60,15 @@ impl TrackingWindow {
         self.len = (self.len + 1).min(self.buf.len());
         self.total += 1;
         self.last_task = task_err_norm;
+    }
+
+    /// One cycle's distance from the tip to the law's reference model X_m. Over the
+    /// whole run, not the window: the reference model's transient is the part that
+    /// shows whether the arm follows it (by the window it has settled).
+    #[inline]
+    pub fn push_model_err(&mut self, d: f64) {
+        self.model_sq += d * d;
+        self.model_n += 1;
     }
 
     /// Figures over the last min(capacity, half of all samples) samples.
@@ -84,6 +98,7 @@ impl TrackingWindow {
             rms_task_m: (ts / n as f64).sqrt(),
             final_task_m: self.last_task,
             window_s: n as f64 / self.rate_hz,
+            rms_model_m: (self.model_n > 0).then(|| (self.model_sq / self.model_n as f64).sqrt()),
         }
     }
 }
@@ -269,6 +284,24 @@ mod tests {
         assert!((s.rms_joint_rad - 1e-3).abs() < 1e-12, "{s:?}");
         assert!((s.rms_task_m - 2e-3).abs() < 1e-12);
         assert!((s.window_s - 2.0).abs() < 1e-12);
+    }
+
+    /// The reference-model figure covers the whole run (not the window) and is absent
+    /// (`null`) for a law that never reported an X_m.
+    #[test]
+    fn model_error_covers_the_whole_run_and_is_absent_without_a_model() {
+        let mut w = TrackingWindow::new(100.0, 2.0);
+        for k in 0..800 {
+            w.push(&[0.0; 4], 0.0);
+            // 3e-2 in the first 2 s, 0 after: the run-long RMS is 3e-2·√(200/800).
+            w.push_model_err(if k < 200 { 3e-2 } else { 0.0 });
+        }
+        let s = w.summary();
+        assert!((s.rms_model_m.unwrap() - 1.5e-2).abs() < 1e-12, "{s:?}");
+        let mut none = TrackingWindow::new(100.0, 2.0);
+        none.push(&[0.0; 4], 0.0);
+        let json = serde_json::to_value(none.summary()).unwrap();
+        assert!(json["rms_model_m"].is_null(), "{json}");
     }
 
     #[test]

@@ -3,8 +3,8 @@
 //! needed).
 //!
 //! Always written: `task_path.png` (end-effector path vs desired), `task_convergence.png`
-//! (x, y(, z) over time vs desired — for impedance runs the regulation target X_eq,
-//! which is what that law publishes as x_des; its reference model X_m is not published),
+//! (x, y(, z) over time vs desired; for a law with a reference model — impedance —
+//! its trajectory X_m, the measured X and the target X_eq it publishes as x_des),
 //! `joint_tracking.png` (solid desired, dashed actual), `joint_velocities.png`,
 //! `manipulability.png` (with `--compare`: with and without the sub-task),
 //! `latency.png` (round-trip and compute percentile distributions). With parameter
@@ -22,6 +22,7 @@ use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
 
 use crate::recording::Recording;
+use crate::wire::TelemetryRec;
 
 /// Figure size, px.
 pub const WIDTH: u32 = 1024;
@@ -340,7 +341,18 @@ pub fn task_path(r: &Recording, title: &str) -> Figure {
     }
 }
 
+/// True if the recording's law published a reference-model position X_m (the
+/// impedance law; telemetry v3 on).
+fn has_reference_model(r: &Recording) -> bool {
+    r.telemetry
+        .iter()
+        .any(|t| t.x_m.first().is_some_and(|v| v.is_finite()))
+}
+
 pub fn task_convergence(r: &Recording, title: &str) -> Figure {
+    if has_reference_model(r) {
+        return model_convergence(r, title);
+    }
     let mut curves = Vec::new();
     for (i, &c) in PALETTE.iter().enumerate().take(task_dim(r)) {
         curves.push(Curve::new(
@@ -356,6 +368,36 @@ pub fn task_convergence(r: &Recording, title: &str) -> Figure {
             )
             .dashed(),
         );
+    }
+    Figure {
+        title: title.into(),
+        x_label: "t, s".into(),
+        y_label: "position, m".into(),
+        curves,
+        equal_aspect: false,
+    }
+}
+
+/// A law with a reference model (Fig. 2.9): per axis the reference model's X_m
+/// (solid), the measured X (dashed) and the target X_eq the model settles at (grey).
+fn model_convergence(r: &Recording, title: &str) -> Figure {
+    let mut curves = Vec::new();
+    for (i, &c) in PALETTE.iter().enumerate().take(task_dim(r)) {
+        let a = axis_name(i);
+        let series = |f: &dyn Fn(&TelemetryRec) -> f64| -> Vec<(f64, f64)> {
+            r.telemetry.iter().map(|t| (t.t_sim, f(t))).collect()
+        };
+        curves.push(Curve::new(
+            format!("{a} target X_eq"),
+            PALETTE[7],
+            series(&|t| t.x_des[i]),
+        ));
+        curves.push(Curve::new(
+            format!("{a} reference model X_m"),
+            c,
+            series(&|t| t.x_m.get(i).copied().unwrap_or(f64::NAN)),
+        ));
+        curves.push(Curve::new(format!("{a} end effector X"), c, series(&|t| t.x[i])).dashed());
     }
     Figure {
         title: title.into(),

@@ -101,7 +101,8 @@ pub const FIGURES: [SeedFigure; 11] = [
         file: "fig-2.9-impedance.png",
         scenario: "impedance",
         kind: Kind::TaskConvergence,
-        title: "Fig. 2.9: end effector vs the target X_eq (impedance; X_m not published)",
+        title:
+            "Fig. 2.9: impedance, the reference model X_m, the end effector X and the target X_eq",
     },
     SeedFigure {
         number: "2.10",

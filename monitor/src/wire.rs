@@ -153,6 +153,7 @@ pub fn schemas() -> Vec<(&'static str, &'static str, Value)> {
                     "x": num_array("end effector, m"), "x_des": num_array("desired end effector, m"),
                     "task_err": num_array("x_des − x, m"), "manipulability": num("√det(J Jᵀ)"),
                     "compute_ns": int("torque computation, ns"),
+                    "x_m": num_array("reference model position X_m, m (null: the law has none)"),
                 }),
             ),
         ),

@@ -76,6 +76,16 @@ fn write_recording(path: &Path) {
             0.0,
         ];
         tel.task_err = [0.01, -0.01, 0.0];
+        // A reference model between the two, absent (NaN) for the first cycles.
+        tel.x_m = if k < 3 {
+            [f64::NAN; 3]
+        } else {
+            [
+                1.0 + 0.305 * (3.0 * t).cos(),
+                3.0 + 0.305 * (3.0 * t).sin(),
+                0.0,
+            ]
+        };
         tel.set_joints(
             &[0.3 * t.sin() + 0.01, 0.2 * t.cos(), 0.1 + t, 0.0],
             &[0.0; 4],
@@ -143,6 +153,50 @@ fn recording_reads_back_and_exports_exact_values() {
         second.starts_with(&format!("{},", rec.torques[1].t_compute_end_ns)),
         "{second}"
     );
+    // X_m (telemetry v3): an absent one is an empty cell, a present one exact.
+    let cols: Vec<&str> = tel.lines().next().unwrap().split(',').collect();
+    let xm1 = cols
+        .iter()
+        .position(|c| *c == "x_m_1")
+        .expect("x_m_1 column");
+    let rows: Vec<Vec<&str>> = tel
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows[0][xm1], "");
+    assert!(rec.telemetry[0].x_m[1].is_nan());
+    assert_eq!(
+        rows[7][xm1].parse::<f64>().unwrap(),
+        rec.telemetry[7].x_m[1]
+    );
+    assert_eq!(
+        rec.telemetry[7].x_m[1],
+        3.0 + 0.305 * (3.0 * rec.telemetry[7].t_sim).sin()
+    );
+    // Fig. 2.9's drawing: with an X_m, the reference model, the end effector and the
+    // target per axis; the same recording without one draws desired and actual only.
+    let labels = |r: &monitor::recording::Recording| -> Vec<String> {
+        monitor::plot::task_convergence(r, "t")
+            .curves
+            .iter()
+            .map(|c| c.label.clone())
+            .collect()
+    };
+    let with = labels(&rec);
+    assert!(
+        with.contains(&"y reference model X_m".to_string()),
+        "{with:?}"
+    );
+    assert!(with.contains(&"x target X_eq".to_string()), "{with:?}");
+    let mut no_model = rec.clone();
+    no_model
+        .telemetry
+        .iter_mut()
+        .for_each(|t| t.x_m = vec![f64::NAN; 3]);
+    let without = labels(&no_model);
+    assert!(without.iter().all(|l| !l.contains("X_m")), "{without:?}");
+    assert_eq!(without.len(), 4, "{without:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
 

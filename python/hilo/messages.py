@@ -85,11 +85,13 @@ class TelemetryMsg(ctypes.Structure):
         ("q_des", _J),
         ("joint_err", _J),
         ("theta_hat", _f64 * MAX_PARAMS),
+        # The law's reference-model position X_m; NaN: the law has none.
+        ("x_m", _f64 * 3),
     ]
 
     @staticmethod
     def type_name():
-        return "hilo::Telemetry/v2"
+        return "hilo::Telemetry/v3"
 
 
 class PlantInfoMsg(ctypes.Structure):
@@ -134,12 +136,12 @@ LAYOUT = {
         ("t_compute_end_ns", 40, 8), ("controller_id", 48, 8), ("n_joints", 56, 4),
         ("_reserved", 60, 4), ("tau", 64, 128),
     ]),
-    "hilo::Telemetry/v2": (1664, 8, [
+    "hilo::Telemetry/v3": (1688, 8, [
         ("seq", 0, 8), ("t_sim", 8, 8), ("n_theta", 16, 4), ("task_dim", 20, 4),
         ("n_joints", 24, 4), ("_reserved", 28, 4), ("theta_hat_dot_norm", 32, 8),
         ("manipulability", 40, 8), ("compute_ns", 48, 8), ("x", 56, 24),
         ("x_des", 80, 24), ("task_err", 104, 24), ("q_des", 128, 128),
-        ("joint_err", 256, 128), ("theta_hat", 384, 1280),
+        ("joint_err", 256, 128), ("theta_hat", 384, 1280), ("x_m", 1664, 24),
     ]),
     "hilo::PlantInfo/v2": (1424, 8, [
         ("run_id", 0, 8), ("start_ns", 8, 8), ("robot", 16, 16), ("scenario", 32, 64),

@@ -180,6 +180,8 @@ def _serve(update, start, desired, args, name):
     t_msg = m.TorqueMsg()
     tau_view = np.ctypeslib.as_array(t_msg.tau)
     tel = m.TelemetryMsg()
+    # A Python law has no reference model: X_m is absent (NaN), not the origin.
+    tel.x_m[:] = [math.nan] * 3
     controller_id = now_ns()
     run_id = None
     last = None  # a copy of the last TorqueMsg sent

@@ -352,5 +352,18 @@ mod tests {
             e.to_string(),
             "t.toml: field `controller.form`: unknown impedance form `x` (known: standard, seed-eq11)"
         );
+        let imp = "[controller]\nkind = \"impedance\"\ndegrade = \"no-inertia\"\n";
+        let pt = "[trajectory]\nkind = \"point\"\nx = [1, 2]";
+        let f = parsed(&format!("{imp}{pt}")).unwrap();
+        let ControllerConfig::Impedance(i) = &f.controller else {
+            panic!("impedance")
+        };
+        assert_eq!(i.form(), ImpedanceForm::NoInertia);
+        let e = parsed(&format!("{imp}form = \"seed-eq11\"\n{pt}")).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("field `controller.degrade`: degrades the standard form only"),
+            "{e}"
+        );
     }
 }

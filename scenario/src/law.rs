@@ -120,7 +120,7 @@ impl Default for FlPdConfig {
     }
 }
 
-/// The values of fl-pd's `degrade`.
+/// The values of fl-pd's and impedance's `degrade`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 enum DegradeKind {
@@ -183,6 +183,10 @@ pub enum ImpedanceForm {
     /// Seed 001 eq. 11 read literally (J⁻¹ as J⁺, `JJ⁻¹ = JJ⁺ = I`), with its λ₂.
     /// `form = "seed-eq11"`, `lambda2`.
     SeedEq11 { lambda2: f64 },
+    /// `degrade = "no-inertia"`: the standard form without its model terms
+    /// `M q̈_r + C q̇_r`, `τ = G − K s − Jᵀ f_ext` (a degraded law, for checking that
+    /// the scenario's expectations notice it).
+    NoInertia,
 }
 
 /// The values of impedance's `form`.
@@ -286,6 +290,9 @@ pub struct ImpedanceConfig {
     form: ImpedanceFormKind,
     #[serde(default)]
     lambda2: Option<f64>,
+    /// `degrade = "no-inertia"` (absent: the full law), for degraded-law checks.
+    #[serde(default)]
+    degrade: Option<DegradeKind>,
 }
 
 fn model_mass() -> f64 {
@@ -389,6 +396,9 @@ impl ImpedanceConfig {
     /// The law's form, with the literal eq. 11's default λ₂ = 1.
     pub fn form(&self) -> ImpedanceForm {
         match self.form {
+            ImpedanceFormKind::Standard if self.degrade == Some(DegradeKind::NoInertia) => {
+                ImpedanceForm::NoInertia
+            }
             ImpedanceFormKind::Standard => ImpedanceForm::Standard,
             ImpedanceFormKind::SeedEq11 => ImpedanceForm::SeedEq11 {
                 lambda2: self.lambda2.unwrap_or(1.0),
@@ -404,6 +414,12 @@ impl ImpedanceConfig {
                 return Err(c.err("controller.lambda2", "is for `form = \"seed-eq11\"` only"));
             }
             c.positive("controller.lambda2", l2)?;
+        }
+        if self.degrade.is_some() && self.form != ImpedanceFormKind::Standard {
+            return Err(c.err(
+                "controller.degrade",
+                "degrades the standard form only (drop `form`)",
+            ));
         }
         c.positive("controller.model_mass", self.model_mass)?;
         c.positive("controller.model_damping", self.model_damping)?;

@@ -74,6 +74,10 @@ pub struct Tracking {
     pub final_task_m: f64,
     /// Length of the window the figures cover, s.
     pub window_s: f64,
+    /// √(mean ‖X − X_m‖²) over the whole run, m: how closely the tip follows the law's
+    /// reference model X_m (the impedance law's claim). `null` for laws without one.
+    #[serde(default)]
+    pub rms_model_m: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]

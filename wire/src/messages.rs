@@ -123,7 +123,7 @@ pub struct TorqueMsg {
 
 /// Controller → monitor: estimates and errors of one cycle.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("hilo::Telemetry/v2")]
+#[type_name("hilo::Telemetry/v3")]
 #[repr(C)]
 pub struct TelemetryMsg {
     pub seq: u64,
@@ -147,6 +147,10 @@ pub struct TelemetryMsg {
     pub q_des: [f64; MAX_JOINTS],
     pub joint_err: [f64; MAX_JOINTS],
     pub theta_hat: [f64; MAX_PARAMS],
+    /// Position of the law's reference model, X_m (new in v3; the impedance law's
+    /// eq. 10 state, the trajectory its tip follows, where `x_des` is the target
+    /// X_eq). NaN in every entry: the law has no reference model.
+    pub x_m: [f64; 3],
 }
 
 /// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~5 k
@@ -163,7 +167,7 @@ pub const MONITOR_BATCH: usize = 64;
 /// torques are those the plant received, minus identical re-answers to a re-sent
 /// state; telemetry is every sample the controller published.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("hilo::MonitorBatch/v2")]
+#[type_name("hilo::MonitorBatch/v3")]
 #[repr(C)]
 pub struct MonitorBatch {
     pub n_state: u32,
@@ -386,6 +390,7 @@ impl ValidPart for TelemetryMsg {
                 addr_of_mut!((*dst).theta_hat).cast::<f64>(),
                 n_theta,
             );
+            addr_of_mut!((*dst).x_m).write(src.x_m);
         }
     }
 }
@@ -527,6 +532,7 @@ impl TelemetryMsg {
             q_des: [0.0; MAX_JOINTS],
             joint_err: [0.0; MAX_JOINTS],
             theta_hat: [0.0; MAX_PARAMS],
+            x_m: [0.0; 3],
         }
     }
     pub fn n(&self) -> usize {
@@ -617,10 +623,10 @@ mod tests {
         unsafe {
             assert_eq!(StateMsg::type_name(), "hilo::State/v3");
             assert_eq!(TorqueMsg::type_name(), "hilo::Torque/v2");
-            assert_eq!(TelemetryMsg::type_name(), "hilo::Telemetry/v2");
+            assert_eq!(TelemetryMsg::type_name(), "hilo::Telemetry/v3");
             assert_eq!(PlantInfoMsg::type_name(), "hilo::PlantInfo/v2");
             assert_eq!(StatsMsg::type_name(), "hilo::Stats/v1");
-            assert_eq!(MonitorBatch::type_name(), "hilo::MonitorBatch/v2");
+            assert_eq!(MonitorBatch::type_name(), "hilo::MonitorBatch/v3");
         }
     }
 
@@ -630,14 +636,17 @@ mod tests {
         assert_eq!((MAX_JOINTS, MAX_PARAMS), (16, 160));
         assert_eq!(std::mem::size_of::<StateMsg>(), 80 + 3 * 128);
         assert_eq!(std::mem::size_of::<TorqueMsg>(), 64 + 128);
-        assert_eq!(std::mem::size_of::<TelemetryMsg>(), 128 + 2 * 128 + 1280);
+        assert_eq!(
+            std::mem::size_of::<TelemetryMsg>(),
+            128 + 2 * 128 + 1280 + 24
+        );
         assert_eq!(std::mem::size_of::<PlantInfoMsg>(), 144 + 1280);
         assert_eq!(std::mem::size_of::<StatsMsg>(), 48 + 6 * 56);
         assert_eq!(
             std::mem::size_of::<MonitorBatch>(),
-            16 + MONITOR_BATCH * (464 + 192 + 1664)
+            16 + MONITOR_BATCH * (464 + 192 + 1688)
         );
-        assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v2 holds 64 cycles");
+        assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v3 holds 64 cycles");
     }
 
     #[test]

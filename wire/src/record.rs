@@ -108,6 +108,10 @@ pub struct TelemetryRec {
     #[serde(deserialize_with = "nan_or")]
     pub manipulability: f64,
     pub compute_ns: u64,
+    /// The law's reference-model position X_m (`null` entries: the law has none).
+    /// Absent in recordings made before telemetry v3: read as empty.
+    #[serde(default, deserialize_with = "nan_vec")]
+    pub x_m: Vec<f64>,
 }
 
 impl From<&TelemetryMsg> for TelemetryRec {
@@ -125,6 +129,7 @@ impl From<&TelemetryMsg> for TelemetryRec {
             task_err: t.task_err.to_vec(),
             manipulability: t.manipulability,
             compute_ns: t.compute_ns,
+            x_m: t.x_m.to_vec(),
         }
     }
 }
