@@ -1,8 +1,9 @@
 //! The expectations discriminate: every scenario's `[expect]` passes with its law and
 //! fails (exit 3) with a degraded one — fl-pd without M and C (PD + gravity), the
-//! adaptive laws with Γ = 0 (no adaptation), the manipulability experiment with a
-//! sub-task of gain 0, impedance as the seed's literal eq. 11. The degraded variant is the scenario file with one
-//! `[controller]` key overridden, nothing else changed.
+//! adaptive laws with Γ = 0 (no adaptation, the manipulability experiment's too), the
+//! manipulability experiment with a sub-task of gain 0, impedance without M q̈_r +
+//! C q̇_r and as the seed's literal eq. 11. The degraded variant is the scenario file
+//! with one `[controller]` key overridden, nothing else changed.
 
 mod common;
 use common::*;
@@ -60,6 +61,7 @@ fn run_text(tag: &str, text: &str) -> (Option<i32>, serde_json::Value, String) {
         Duration::from_secs(120),
     );
     remove_session_files(&s);
+    remove_session_files(&shared::leftovers::comparison_session(&s));
     let v = summary(&sum);
     let _ = std::fs::remove_dir_all(&dir);
     (out.status.code(), v, describe(&out))
@@ -169,6 +171,31 @@ fn impedance_fails_with_the_literal_eq_11() {
         "form",
         "\"seed-eq11\"",
         "tracking.final_task_m",
+    );
+}
+
+#[test]
+fn impedance_fails_without_inertia_compensation() {
+    check(
+        "impedance",
+        "degrade",
+        "\"no-inertia\"",
+        "tracking.rms_model_m",
+    );
+}
+
+#[test]
+fn manipulability_fails_without_adaptation() {
+    check("manipulability", "gamma", "0.0", "tracking.rms_task_m");
+}
+
+#[test]
+fn manipulability_from_table_21_start_fails_without_adaptation() {
+    check(
+        "manipulability-table21-start",
+        "gamma",
+        "0.0",
+        "tracking.rms_task_m",
     );
 }
 
