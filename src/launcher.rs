@@ -753,6 +753,9 @@ fn print_summary(s: &RunSummary) {
         "  tracking (last {:.1} s): joint RMS {} rad, max {} rad; task RMS {:.3e} m, final {:.3e} m",
         s.tracking.window_s, absent(s.tracking.rms_joint_rad), absent(s.tracking.max_joint_rad), s.tracking.rms_task_m, s.tracking.final_task_m
     );
+    if let Some(m) = s.tracking.rms_model_m {
+        println!("  reference model: RMS of X − X_m {m:.3e} m over the run");
+    }
     if !s.estimates.theta_hat_final.is_empty() {
         println!(
             "  estimates: mean ‖dΘ̂/dt‖ {:.3e} (first s) → {:.3e} (last s); ‖Θ̂ − Θ‖/‖Θ‖ {:.3} at the end",
