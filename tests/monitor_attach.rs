@@ -52,7 +52,34 @@ fn monitors_come_and_go_without_disturbing_the_loop() {
     kill_group(killed.id());
     let _ = killed.wait();
     std::thread::sleep(Duration::from_millis(200));
-    let mut late = mon(&reports[2], "direct");
+    // The late monitor counts from when it is subscribed: wait for that (its ready
+    // file) before giving it 0.7 s of the loop. A monitor runs at nice 10, and on a
+    // loaded machine joining can take longer than that window (it then drained one
+    // queue of states and torques after the run and no telemetry).
+    let ready = dir.join("late.ready");
+    let ready_arg = format!("--ready-file={}", ready.display());
+    let mut late = spawn(&[
+        "monitor",
+        "--session",
+        &s,
+        "--headless",
+        "--quiet",
+        "--feed",
+        "direct",
+        "--report",
+        &reports[2],
+        &ready_arg,
+    ]);
+    let t_ready = Instant::now();
+    while !ready.exists() && t_ready.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    if !ready.exists() {
+        for p in [run_pgid, early.id(), late.id()] {
+            kill_group(p);
+        }
+        panic!("the late monitor did not subscribe within 60 s");
+    }
     std::thread::sleep(Duration::from_millis(700));
     // End the (long) lockstep run as Ctrl-C would: the plant still sends its final state.
     unsafe { libc::kill(run_pgid as i32, libc::SIGINT) };
