@@ -117,6 +117,7 @@ struct RunDir {
 
 impl RunDir {
     fn create(session: &str) -> Result<RunDir> {
+        remove_stale_run_dirs(session);
         let path = std::env::temp_dir().join(format!("hilo-{session}-{}", std::process::id()));
         std::fs::create_dir_all(&path).map_err(|e| HiloError::file(&path, "cannot create", e))?;
         Ok(RunDir { path })
@@ -126,6 +127,25 @@ impl RunDir {
     }
     fn log_of(&self, role: &str) -> PathBuf {
         self.join(&format!("{role}.log"))
+    }
+}
+
+/// A launcher killed by SIGKILL never drops its [`RunDir`]: the next run of the same
+/// session removes `hilo-<session>-<pid>` folders whose launcher is no longer alive.
+fn remove_stale_run_dirs(session: &str) {
+    let prefix = format!("hilo-{session}-");
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let is_pid = !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit());
+        if is_pid && !std::path::Path::new("/proc").join(pid).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
     }
 }
 

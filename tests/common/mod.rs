@@ -26,7 +26,34 @@ pub fn session(tag: &str) -> String {
 pub fn tmpdir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("hilo-test-{}", session(tag)));
     std::fs::create_dir_all(&d).unwrap();
+    remove_at_exit(&d);
     d
+}
+
+/// Folders made by [`tmpdir`]; removed when the test binary exits (pass or fail) unless
+/// `HILO_KEEP_TEST_DIRS` is set, so test runs do not pile up folders in /tmp.
+static MADE: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn remove_at_exit(dir: &Path) {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    extern "C" fn remove_made() {
+        if std::env::var_os("HILO_KEEP_TEST_DIRS").is_some() {
+            return;
+        }
+        if let Ok(dirs) = MADE.lock() {
+            for d in dirs.iter() {
+                let _ = std::fs::remove_dir_all(d);
+            }
+        }
+    }
+    // SAFETY: registers a plain function with the C runtime's exit handlers; it only
+    // touches a static and the file system.
+    HOOK.call_once(|| unsafe {
+        libc::atexit(remove_made);
+    });
+    if let Ok(mut dirs) = MADE.lock() {
+        dirs.push(dir.to_path_buf());
+    }
 }
 
 /// Start hilo in its own process group (so a test can kill everything it started).
