@@ -166,3 +166,42 @@ impl Recorder {
         Ok(())
     }
 }
+
+/// zstd level of [`write_compressed`]. On a 0.5 s recording (670 kB of JSON) level 9
+/// gives 179 kB in 0.16 s, level 19 146 kB in 2.7 s (measured on a loaded 2-core VM):
+/// tests write goldens too, so the cheap level.
+const GOLDEN_ZSTD_LEVEL: u32 = 9;
+
+/// A copy of the recording `src` at `dst` with zstd-compressed chunks: every message
+/// (with its schema and channel) in file order, then every metadata record, `hilo.run`
+/// first. Golden recordings are committed this way (JSON floats compress ≈ 4×). The
+/// live recorder stays uncompressed: compressing on the monitor's thread would slow a
+/// lockstep loop's monitor, and a monitor that falls behind loses samples.
+pub fn write_compressed(src: &Path, dst: &Path) -> Result<()> {
+    let bytes = std::fs::read(src).map_err(|e| err(src, e))?;
+    let f = File::create(dst).map_err(|e| err(dst, e))?;
+    let mut w = WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(GOLDEN_ZSTD_LEVEL)
+        .profile("")
+        .library(concat!("hilo-monitor/", env!("CARGO_PKG_VERSION")))
+        .chunk_size(Some(8 << 20))
+        .create(BufWriter::new(f))
+        .map_err(|e| err(dst, e))?;
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| err(src, e))? {
+        w.write(&m.map_err(|e| err(src, e))?)
+            .map_err(|e| err(dst, e))?;
+    }
+    let mut md = crate::meta::read_metadata(&bytes);
+    let run = md.remove(crate::meta::RUN_METADATA);
+    for (name, metadata) in run
+        .map(|r| (crate::meta::RUN_METADATA.to_string(), r))
+        .into_iter()
+        .chain(md)
+    {
+        w.write_metadata(&Metadata { name, metadata })
+            .map_err(|e| err(dst, e))?;
+    }
+    w.finish().map_err(|e| err(dst, e))?;
+    Ok(())
+}

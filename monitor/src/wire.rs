@@ -6,7 +6,8 @@
 //! (draft 2020-12) so Foxglove and PlotJuggler show typed fields.
 //!
 //! JSON has no NaN/Inf: a non-finite float is written as `null` (serde_json's rule)
-//! and read back as NaN.
+//! and read back as NaN. Like hilo-wire's records, these are `#[serde(default)]`: a
+//! field added later reads as its default from older recordings.
 
 use hilo_wire::messages::{role, stat, StatsMsg};
 use serde::{Deserialize, Serialize};
@@ -17,6 +18,7 @@ pub use hilo_wire::record::{PlantInfoRec, StateRec, TelemetryRec, TorqueRec};
 
 /// The stats' histogram summaries by name (the `stat::*` indices).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct StatsHists {
     pub round_trip: Summary,
     pub transport_out: Summary,
@@ -26,7 +28,8 @@ pub struct StatsHists {
     pub compute: Summary,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct StatsRec {
     /// `plant` or `controller`.
     pub role: String,
@@ -66,7 +69,8 @@ impl From<&StatsMsg> for StatsRec {
 
 /// A hole in a recorded stream: the monitor lagged (its queue overflowed) or attached
 /// late; the samples `after_seq+1 ..= next_seq-1` of `stream` are not in the file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct GapRec {
     /// `state`, `torque` or `telemetry`.
     pub stream: String,

@@ -4,6 +4,10 @@
 //!
 //! JSON has no NaN/Inf: a non-finite float is written as `null` (serde_json's rule)
 //! and read back as NaN.
+//!
+//! Every record is `#[serde(default)]`: a field missing from a record (a recording
+//! made before that field was added) reads as its default, so adding a field never
+//! makes older recordings — the committed golden ones among them — unreadable.
 
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -19,7 +23,8 @@ pub fn nan_vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
     Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct StateRec {
     pub seq: u64,
     pub run_id: u64,
@@ -57,7 +62,8 @@ impl From<&StateMsg> for StateRec {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct TorqueRec {
     pub seq: u64,
     pub run_id: u64,
@@ -85,7 +91,8 @@ impl From<&TorqueMsg> for TorqueRec {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct TelemetryRec {
     pub seq: u64,
     #[serde(deserialize_with = "nan_or")]
@@ -129,7 +136,8 @@ impl From<&TelemetryMsg> for TelemetryRec {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct PlantInfoRec {
     pub run_id: u64,
     pub start_ns: u64,
@@ -177,5 +185,33 @@ mod tests {
         let mut t = TorqueMsg::zeroed();
         t.set_tau(&[1.0, f64::NAN]);
         assert_eq!(TorqueRec::from(&t).tau.len(), 2);
+    }
+
+    /// The JSON of `rec` without `field`, read back.
+    fn without<T: Serialize + serde::de::DeserializeOwned>(rec: &T, field: &str) -> T {
+        let mut v = serde_json::to_value(rec).unwrap();
+        assert!(
+            v.as_object_mut().unwrap().remove(field).is_some(),
+            "{field}"
+        );
+        serde_json::from_value(v).unwrap_or_else(|e| panic!("without `{field}`: {e}"))
+    }
+
+    #[test]
+    fn a_record_without_a_later_field_reads_with_its_default() {
+        // What a recording made before a field existed looks like to this build.
+        let mut t = TelemetryMsg::zeroed();
+        t.seq = 7;
+        t.manipulability = 0.5;
+        let r = without(&TelemetryRec::from(&t), "manipulability");
+        assert_eq!((r.seq, r.manipulability), (7, 0.0));
+        let mut s = StateMsg::zeroed();
+        s.seq = 3;
+        let r = without(&StateRec::from(&s), "prev_round_trip_ns");
+        assert_eq!(r.seq, 3);
+        let r = without(&TorqueRec::from(&TorqueMsg::zeroed()), "controller_id");
+        assert_eq!(r.controller_id, 0);
+        let r = without(&PlantInfoRec::from(&PlantInfoMsg::zeroed()), "substeps");
+        assert_eq!(r.substeps, 0);
     }
 }
