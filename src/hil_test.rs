@@ -8,6 +8,8 @@ use std::time::{Duration, Instant};
 use hilo_cli::supervise::{Proc, Sink, Spec};
 
 use crate::launcher::EXIT_EXPECTATION_FAILED;
+use crate::replay::golden;
+use crate::replay::resim::Tolerances;
 
 use hilo_cli::WaitMode;
 use shared::expect::Outcome;
@@ -31,6 +33,25 @@ pub struct TestArgs {
     /// How plant and controller wait for each other (event leaves cores free).
     #[arg(long, value_enum, default_value_t = WaitMode::Hybrid)]
     pub wait: WaitMode,
+    /// Compare each scenario with DIR/<stem>.mcap: its states replayed into this
+    /// build's law (τ, Θ̂) and a lockstep re-run (q, q̇, τ). Exit 3 on a divergence.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["update_golden", "duration"])]
+    pub golden: Option<PathBuf>,
+    /// Record each scenario in lockstep into DIR/<stem>.mcap (zstd), replacing it.
+    #[arg(long, value_name = "DIR")]
+    pub update_golden: Option<PathBuf>,
+    /// Simulated time of each run, s (with --update-golden: 0.5 unless given).
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// --golden: largest |Δτ| (N·m) and |ΔΘ̂| that count as equal.
+    #[arg(long, default_value_t = 1e-9, value_name = "X")]
+    pub tol: f64,
+    /// --golden: largest |Δq| (rad) and |Δq̇| (rad/s) of the re-run that count as equal.
+    #[arg(long, default_value_t = 1e-9, value_name = "X")]
+    pub state_tol: f64,
+    /// --golden / --update-golden: write every case's comparison as JSON here.
+    #[arg(long, value_name = "PATH")]
+    pub report: Option<PathBuf>,
 }
 
 /// One scenario's result.
@@ -137,11 +158,14 @@ fn run_args(file: &Path, session: &str, summary: &Path, args: &TestArgs) -> Vec<
     if args.lockstep {
         run.push("--lockstep".into());
     }
+    if let Some(d) = args.duration {
+        run.push(format!("--duration={d}"));
+    }
     run
 }
 
 /// Run `hilo <run>` to its end (or `timeout`); its exit code and all it printed.
-fn run_once(exe: &Path, run: Vec<String>, timeout: Duration) -> (Option<i32>, String) {
+pub(crate) fn run_once(exe: &Path, run: Vec<String>, timeout: Duration) -> (Option<i32>, String) {
     let mut spec = Spec::new("hilo run", exe, run);
     spec.stdout = Sink::Pipe;
     spec.stderr = Sink::Pipe;
@@ -240,6 +264,20 @@ pub fn run(args: &TestArgs) -> i32 {
         eprintln!("hilo test: error: {}: {e}", dir.display());
         return 1;
     }
+    let code = match golden_mode(args) {
+        Some(Ok(mode)) => run_golden(args, &mode, &files, &dir),
+        Some(Err(e)) => {
+            eprintln!("hilo test: error: {e}");
+            2
+        }
+        None => run_plain(args, &exe, &files, &dir),
+    };
+    let _ = std::fs::remove_dir_all(&dir);
+    code
+}
+
+/// `hilo test` without goldens: each scenario's `[expect]` table, a results table, JUnit.
+fn run_plain(args: &TestArgs, exe: &Path, files: &[PathBuf], dir: &Path) -> i32 {
     let n = files.len();
     eprintln!(
         "hilo test: {n} scenario(s), {} at a time{}",
@@ -247,39 +285,24 @@ pub fn run(args: &TestArgs) -> i32 {
         if args.lockstep { ", lockstep" } else { "" }
     );
     let t0 = Instant::now();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let results = std::sync::Mutex::new(vec![None; n]);
-    std::thread::scope(|scope| {
-        for _ in 0..args.jobs.min(n) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                if i >= n {
-                    break;
-                }
-                let r = run_case(&exe, &files[i], i, args, &dir);
-                let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-                eprintln!(
-                    "[{k}/{n}] {:<28} {} ({:.1} s){}",
-                    r.name,
-                    if r.pass { "PASS" } else { "FAIL" },
-                    r.seconds,
-                    r.reason
-                        .as_deref()
-                        .map(|x| format!(": {x}"))
-                        .unwrap_or_default()
-                );
-                results.lock().expect("results lock")[i] = Some(r);
-            });
-        }
-    });
-    let _ = std::fs::remove_dir_all(&dir);
-    let results: Vec<CaseResult> = results
-        .into_inner()
-        .expect("results lock")
-        .into_iter()
-        .flatten()
-        .collect();
+    let show = |k: usize, r: &CaseResult| {
+        eprintln!(
+            "[{k}/{n}] {:<28} {} ({:.1} s){}",
+            r.name,
+            if r.pass { "PASS" } else { "FAIL" },
+            r.seconds,
+            r.reason
+                .as_deref()
+                .map(|x| format!(": {x}"))
+                .unwrap_or_default()
+        );
+    };
+    let results = in_parallel(
+        n,
+        args.jobs,
+        |i| run_case(exe, &files[i], i, args, dir),
+        show,
+    );
     print_table(&results);
     let failures = results.iter().filter(|r| !r.pass).count();
     println!(
@@ -302,6 +325,142 @@ pub fn run(args: &TestArgs) -> i32 {
     } else {
         0
     }
+}
+
+/// `f(i)` for every `i < n`, `jobs` at a time, each result shown by `show(k, &r)` as
+/// soon as it is there (`k` counts finished cases from 1). The results in `i` order.
+fn in_parallel<R: Send>(
+    n: usize,
+    jobs: usize,
+    f: impl Fn(usize) -> R + Sync,
+    show: impl Fn(usize, &R) + Sync,
+) -> Vec<R> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results = std::sync::Mutex::new((0..n).map(|_| None).collect::<Vec<Option<R>>>());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(n) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                if i >= n {
+                    break;
+                }
+                let r = f(i);
+                show(done.fetch_add(1, Ordering::SeqCst) + 1, &r);
+                results.lock().expect("results lock")[i] = Some(r);
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("results lock")
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// The golden suite's mode, if `--golden` or `--update-golden` was given.
+fn golden_mode(args: &TestArgs) -> Option<Result<golden::Mode, String>> {
+    let check_tol = |name: &str, x: f64| {
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("--{name} {x}: must be a number ≥ 0"))
+        }
+    };
+    if let Some(dir) = &args.golden {
+        let tol = check_tol("tol", args.tol).and_then(|tau| {
+            Ok(Tolerances {
+                tau,
+                state: check_tol("state-tol", args.state_tol)?,
+            })
+        });
+        return Some(tol.map(|tol| golden::Mode::Check {
+            dir: dir.clone(),
+            tol,
+        }));
+    }
+    let dir = args.update_golden.as_ref()?;
+    let d = args.duration.unwrap_or(golden::GOLDEN_DURATION_S);
+    Some(if d.is_finite() && d > 0.0 {
+        Ok(golden::Mode::Update {
+            dir: dir.clone(),
+            duration_s: d,
+        })
+    } else {
+        Err(format!("--duration {d}: must be a number of seconds > 0"))
+    })
+}
+
+/// `hilo test --golden DIR` / `--update-golden DIR`: a PASS/FAIL/SKIP line per scenario
+/// (with the first divergence), the totals, then `--report` and `--junit`.
+fn run_golden(args: &TestArgs, mode: &golden::Mode, files: &[PathBuf], tmp: &Path) -> i32 {
+    if let Err(e) = golden::check_stems(files) {
+        eprintln!("hilo test: error: {e}");
+        return 2;
+    }
+    let n = files.len();
+    let what = match mode {
+        golden::Mode::Check { dir, .. } => format!("compared with {}", dir.display()),
+        golden::Mode::Update { dir, duration_s } => {
+            format!("recorded ({duration_s} s, lockstep) into {}", dir.display())
+        }
+    };
+    eprintln!("hilo test: {n} scenario(s) {what}, {} at a time", args.jobs);
+    let t0 = Instant::now();
+    let wait = args.wait.as_str();
+    let show = |k: usize, c: &golden::GoldenCase| {
+        let tail = match (&c.reason, c.detail.is_empty()) {
+            (Some(r), true) => r.clone(),
+            (Some(r), false) => format!("{r} [{}]", c.detail),
+            (None, _) => c.detail.clone(),
+        };
+        println!(
+            "[{k}/{n}] {} {} ({:.1} s): {tail}",
+            c.result.to_uppercase(),
+            c.scenario,
+            c.seconds
+        );
+    };
+    let run = |i: usize| golden::run_case(mode, &files[i], i, wait, tmp);
+    let cases = in_parallel(n, args.jobs, run, show);
+    let count = |r: &str| cases.iter().filter(|c| c.result == r).count();
+    println!(
+        "{} passed, {} failed, {} skipped ({:.1} s)",
+        count("pass"),
+        count("fail"),
+        count("skip"),
+        t0.elapsed().as_secs_f64()
+    );
+    if let Some(p) = &args.report {
+        if let Err(e) = golden::write_report(p, mode, &cases) {
+            eprintln!("hilo test: error: cannot write the report: {e}");
+            return 1;
+        }
+    }
+    if let Some(p) = &args.junit {
+        let results: Vec<CaseResult> = cases
+            .iter()
+            .map(|c| CaseResult {
+                name: c.scenario.clone(),
+                file: PathBuf::from(&c.file),
+                seconds: c.seconds,
+                pass: c.result != "fail",
+                reason: c.reason.clone().filter(|_| c.result == "fail"),
+                expectations: vec![],
+                output: c.detail.clone(),
+            })
+            .collect();
+        if let Err(e) = std::fs::write(p, junit_xml(&results, t0.elapsed().as_secs_f64())) {
+            eprintln!(
+                "hilo test: error: {}: cannot write JUnit XML: {e}",
+                p.display()
+            );
+            return 1;
+        }
+    }
+    golden::exit_code(&cases)
 }
 
 fn print_table(results: &[CaseResult]) {

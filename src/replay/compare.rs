@@ -9,7 +9,6 @@ use shared::scenario::Scenario;
 
 use super::input::Input;
 use super::peer::{ControllerCmd, Fed};
-use super::ReplayArgs;
 
 /// |a − b|, with two non-finite values of the same kind equal (a NaN torque answers a
 /// state the law refused) and a finite against a non-finite one infinitely apart.
@@ -108,7 +107,7 @@ pub struct ReplayReport {
 }
 
 pub fn compare(
-    args: &ReplayArgs,
+    tol: f64,
     input: &Input,
     sc: &Scenario,
     controller: &ControllerCmd,
@@ -117,7 +116,7 @@ pub fn compare(
 ) -> ReplayReport {
     let mut tau = Comparison::default();
     for (k, (c, replayed)) in input.cycles.iter().zip(&fed.torques).enumerate() {
-        tau.push(k as u64, c.state.t_sim, &c.torque.tau, replayed, args.tol);
+        tau.push(k as u64, c.state.t_sim, &c.torque.tau, replayed, tol);
     }
     tau.unmatched = input.cycles.len().abs_diff(fed.torques.len()) as u64;
     let mut theta_hat = Comparison::default();
@@ -138,7 +137,7 @@ pub fn compare(
         match replayed.get(k) {
             Some(rep) => {
                 let t_sim = input.cycles[*k as usize].state.t_sim;
-                theta_hat.push(*k, t_sim, rec, rep, args.tol);
+                theta_hat.push(*k, t_sim, rec, rep, tol);
             }
             None => theta_hat.unmatched += 1,
         }
@@ -158,7 +157,7 @@ pub fn compare(
         controller: controller.describe(),
         recorded_git_commit: input.get(monitor::meta::key::GIT_COMMIT).to_string(),
         git_commit: monitor::meta::GIT_COMMIT.to_string(),
-        tol: args.tol,
+        tol,
         cycles: input.cycles.len() as u64,
         tau,
         theta_hat,

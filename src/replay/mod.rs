@@ -4,8 +4,9 @@
 //! in its own process group, and compares each torque (and Θ̂ of adaptive laws) with
 //! the recorded one.
 
-mod compare;
-mod input;
+pub mod compare;
+pub mod golden;
+pub mod input;
 mod peer;
 pub mod resim;
 
@@ -15,7 +16,8 @@ use std::time::Instant;
 use shared::scenario::Scenario;
 
 use compare::ReplayReport;
-use input::{Input, ReplayError, ReplayScenario};
+use input::ReplayScenario;
+pub use input::{Input, ReplayError};
 
 /// Exit code of a replay whose torques (or estimates) differ beyond `--tol`.
 pub const EXIT_DIVERGED: i32 = 3;
@@ -107,15 +109,46 @@ fn replay_in(
         }
         None => {
             let rs = ReplayScenario::resolve(input, args.scenario.as_deref(), dir)?;
-            let mut a = vec![rs.path.display().to_string()];
-            a.extend(input.overrides().into_iter().filter(|o| o != "--lockstep"));
-            a.push("--lockstep".into());
-            (rs.scenario, peer::ControllerCmd::BuiltIn(a))
+            let cmd = built_in(&rs.path, input);
+            (rs.scenario, cmd)
         }
     };
     let t0 = Instant::now();
-    let fed = peer::feed(session, &controller, input, args.session.is_none())?;
+    let fed = peer::feed(session, &controller, input, args.session.is_none(), false)?;
     let wall_s = t0.elapsed().as_secs_f64();
-    let report = compare::compare(args, input, &sc, &controller, &fed, wall_s);
+    let report = compare::compare(args.tol, input, &sc, &controller, &fed, wall_s);
     Ok((report, sc, fed))
+}
+
+/// This build's law of the scenario file `path`, with the recording's overrides (its
+/// duration, rate), in lockstep.
+fn built_in(path: &std::path::Path, input: &Input) -> peer::ControllerCmd {
+    let mut a = vec![path.display().to_string()];
+    a.extend(input.overrides().into_iter().filter(|o| o != "--lockstep"));
+    a.push("--lockstep".into());
+    peer::ControllerCmd::BuiltIn(a)
+}
+
+/// Replay `input` into this build's law of the scenario file `scenario` (the golden
+/// suite's open-loop half), in the private session `session`, the controller quiet.
+pub fn replay_scenario(
+    input: &Input,
+    scenario: &std::path::Path,
+    tol: f64,
+    session: &str,
+    dir: &std::path::Path,
+) -> Result<ReplayReport, ReplayError> {
+    let rs = ReplayScenario::resolve(input, Some(scenario), dir)?;
+    let controller = built_in(&rs.path, input);
+    let t0 = Instant::now();
+    let fed = peer::feed(session, &controller, input, true, true)?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    Ok(compare::compare(
+        tol,
+        input,
+        &rs.scenario,
+        &controller,
+        &fed,
+        wall_s,
+    ))
 }

@@ -80,7 +80,8 @@ struct Peer {
 }
 
 impl Peer {
-    fn start(cmd: &ControllerCmd, session: &str) -> Result<Peer, ReplayError> {
+    /// `quiet`: its stderr is discarded (a golden suite prints one line per case).
+    fn start(cmd: &ControllerCmd, session: &str, quiet: bool) -> Result<Peer, ReplayError> {
         let mut c = match cmd {
             ControllerCmd::BuiltIn(args) => {
                 let exe = std::env::current_exe().map_err(|e| {
@@ -103,6 +104,9 @@ impl Peer {
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .process_group(0);
+        if quiet {
+            c.stderr(Stdio::null());
+        }
         // SAFETY: prctl is async-signal-safe; the kernel SIGTERMs the child if we die.
         unsafe {
             c.pre_exec(|| {
@@ -202,17 +206,19 @@ fn drain_telemetry(p: &Ports, out: &mut BTreeMap<u64, Vec<f64>>) {
 }
 
 /// Feed every cycle of `input` to the controller `cmd` in `session`.
-/// `private`: the session is this replay's own (its files are removed at the end).
+/// `private`: the session is this replay's own (its files are removed at the end);
+/// `quiet`: the controller's stderr is discarded.
 pub fn feed(
     session: &str,
     cmd: &ControllerCmd,
     input: &Input,
     private: bool,
+    quiet: bool,
 ) -> Result<Fed, ReplayError> {
     signals::install();
     let sess = Session::join(session, "plant").map_err(|e| ReplayError::Runtime(e.to_string()))?;
     let ports = open_ports(&sess)?;
-    let peer = Peer::start(cmd, session)?;
+    let peer = Peer::start(cmd, session, quiet)?;
     let out = feed_cycles(&ports, &peer, input);
     // The run is over: tell the controller (a final state), then stop it for sure.
     let mut fin = StateMsg::with_joints(input.cycles.first().map_or(4, |c| c.state.q.len()));

@@ -3,7 +3,7 @@
 //! controller and a recording monitor, as `hilo run` starts them — and compares the new
 //! recording's states (q, q̇) and torques with the old one, cycle by cycle.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use super::compare::Comparison;
@@ -24,17 +24,74 @@ pub struct ResimArgs {
     pub out: Option<PathBuf>,
 }
 
-#[derive(Debug, serde::Serialize)]
-struct ResimReport {
-    recording: String,
-    resimulated: String,
-    tol: f64,
-    cycles_recorded: u64,
-    cycles_resimulated: u64,
-    q: Comparison,
-    qd: Comparison,
-    tau: Comparison,
-    pass: bool,
+/// Largest differences that count as equal in a re-simulation.
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerances {
+    /// |Δq| (rad) and |Δq̇| (rad/s).
+    pub state: f64,
+    /// |Δτ| (N·m).
+    pub tau: f64,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ResimReport {
+    pub recording: String,
+    pub resimulated: String,
+    /// The torque tolerance (N·m).
+    pub tol: f64,
+    /// The state tolerance (rad, rad/s).
+    pub state_tol: f64,
+    pub cycles_recorded: u64,
+    pub cycles_resimulated: u64,
+    pub q: Comparison,
+    pub qd: Comparison,
+    pub tau: Comparison,
+    /// Every compared value equal to the bit (and as many cycles).
+    pub bit_identical: bool,
+    pub pass: bool,
+}
+
+impl ResimReport {
+    /// The comparisons by name, in the order they are printed.
+    pub fn parts(&self) -> [(&'static str, &Comparison); 3] {
+        [("q", &self.q), ("q̇", &self.qd), ("τ", &self.tau)]
+    }
+
+    fn print(&self) {
+        println!(
+            "hilo resim: {} ({} cycles) re-run as {} ({} cycles), tol {:e} (states {:e})",
+            self.recording,
+            self.cycles_recorded,
+            self.resimulated,
+            self.cycles_resimulated,
+            self.tol,
+            self.state_tol
+        );
+        for (name, c) in self.parts() {
+            let max: Vec<String> = c.max_abs_diff.iter().map(|x| format!("{x:.3e}")).collect();
+            println!(
+                "  {name}: {} cycles compared, {} beyond tol; max |Δ| [{}]{}",
+                c.cycles_compared,
+                c.cycles_beyond,
+                max.join(", "),
+                c.first_beyond
+                    .as_ref()
+                    .map(|d| format!(
+                        "; first beyond tol: cycle {} entries {:?}",
+                        d.cycle, d.indices
+                    ))
+                    .unwrap_or_default()
+            );
+        }
+        println!(
+            "  {}",
+            if self.pass {
+                "PASS: identical within tolerance"
+            } else {
+                "FAIL: diverged"
+            }
+        );
+    }
 }
 
 pub fn run(args: &ResimArgs) -> i32 {
@@ -64,38 +121,7 @@ fn run_inner(args: &ResimArgs) -> Result<i32, ReplayError> {
     let result = resim_in(args, &old, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     let report = result?;
-    println!(
-        "hilo resim: {} ({} cycles) re-run as {} ({} cycles), tol {:e}",
-        report.recording,
-        report.cycles_recorded,
-        report.resimulated,
-        report.cycles_resimulated,
-        report.tol
-    );
-    for (name, c) in [("q", &report.q), ("q̇", &report.qd), ("τ", &report.tau)] {
-        let max: Vec<String> = c.max_abs_diff.iter().map(|x| format!("{x:.3e}")).collect();
-        println!(
-            "  {name}: {} cycles compared, {} beyond tol; max |Δ| [{}]{}",
-            c.cycles_compared,
-            c.cycles_beyond,
-            max.join(", "),
-            c.first_beyond
-                .as_ref()
-                .map(|d| format!(
-                    "; first beyond tol: cycle {} entries {:?}",
-                    d.cycle, d.indices
-                ))
-                .unwrap_or_default()
-        );
-    }
-    println!(
-        "  {}",
-        if report.pass {
-            "PASS: identical within tolerance"
-        } else {
-            "FAIL: diverged"
-        }
-    );
+    report.print();
     if let Some(p) = &args.report {
         shared::report::write_json(p, &report)
             .map_err(|e| ReplayError::Runtime(format!("{}: cannot write: {e}", p.display())))?;
@@ -110,29 +136,76 @@ fn resim_in(
 ) -> Result<ResimReport, ReplayError> {
     let rs = ReplayScenario::resolve(old, None, dir)?;
     let new_path = args.out.clone().unwrap_or_else(|| dir.join("resim.mcap"));
+    let session = format!("resim-{}", std::process::id());
+    let tol = Tolerances {
+        state: args.tol,
+        tau: args.tol,
+    };
+    let how = Rerun {
+        session,
+        extra: Vec::new(),
+        quiet: false,
+    };
+    resimulate(old, &rs.path, tol, &new_path, &how)
+}
+
+/// How a re-run is started.
+pub struct Rerun {
+    pub session: String,
+    /// More `hilo run` flags (`--wait=event`).
+    pub extra: Vec<String>,
+    /// Keep the run's stderr (its roles' progress lines) unless it fails; then its
+    /// last line is in the error.
+    pub quiet: bool,
+}
+
+/// Re-run `old`'s configuration — the scenario file `scenario` with the recorded
+/// overrides, in lockstep — recording to `new_path`, and compare states and torques
+/// cycle by cycle.
+pub fn resimulate(
+    old: &Input,
+    scenario: &Path,
+    tol: Tolerances,
+    new_path: &Path,
+    how: &Rerun,
+) -> Result<ResimReport, ReplayError> {
+    let session = how.session.as_str();
     let exe = std::env::current_exe()
         .map_err(|e| ReplayError::Runtime(format!("cannot find own executable: {e}")))?;
-    let session = format!("resim-{}", std::process::id());
     let mut cmd = Command::new(exe);
     cmd.arg("run")
-        .arg(&rs.path)
+        .arg(scenario)
         .args(old.overrides().into_iter().filter(|o| o != "--lockstep"))
         .arg("--lockstep")
         .arg("--headless")
         .arg(format!("--session={session}"))
         .arg(format!("--record={}", new_path.display()))
+        .args(&how.extra)
         .stdin(Stdio::null())
         .stdout(Stdio::null());
-    let status = cmd.status();
-    super::peer::remove_session_files(&session);
-    let status = status.map_err(|e| ReplayError::Runtime(format!("cannot start hilo run: {e}")))?;
+    if how.quiet {
+        cmd.stderr(Stdio::piped());
+    }
+    // `output` drains the piped stderr while waiting (an unread pipe could block the run).
+    let out = cmd.output();
+    super::peer::remove_session_files(session);
+    let out = out.map_err(|e| ReplayError::Runtime(format!("cannot start hilo run: {e}")))?;
     // Exit 3 is a missed [expect] bound: the run itself is complete.
-    if !matches!(status.code(), Some(0) | Some(3)) {
+    if !matches!(out.status.code(), Some(0) | Some(3)) {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let last = err.lines().rev().find(|l| !l.trim().is_empty());
         return Err(ReplayError::Runtime(format!(
-            "the re-run (hilo run) failed: {status}"
+            "the re-run (hilo run) failed: {}{}",
+            out.status,
+            last.map(|l| format!(": {l}")).unwrap_or_default()
         )));
     }
-    let new = Input::load(&new_path)?;
+    let new = Input::load(new_path)?;
+    Ok(compare_runs(old, &new, tol))
+}
+
+/// `old` against `new`, cycle by cycle (no I/O).
+fn compare_runs(old: &Input, new: &Input, tol: Tolerances) -> ResimReport {
     let (mut q, mut qd, mut tau) = (
         Comparison::default(),
         Comparison::default(),
@@ -141,17 +214,20 @@ fn resim_in(
     for (k, (a, b)) in old.cycles.iter().zip(&new.cycles).enumerate() {
         let k = k as u64;
         let t = a.state.t_sim;
-        q.push(k, t, &a.state.q, &b.state.q, args.tol);
-        qd.push(k, t, &a.state.qd, &b.state.qd, args.tol);
-        tau.push(k, t, &a.torque.tau, &b.torque.tau, args.tol);
+        q.push(k, t, &a.state.q, &b.state.q, tol.state);
+        qd.push(k, t, &a.state.qd, &b.state.qd, tol.state);
+        tau.push(k, t, &a.torque.tau, &b.torque.tau, tol.tau);
     }
     let same_length = old.cycles.len() == new.cycles.len();
-    Ok(ResimReport {
+    let zero = |c: &Comparison| c.max_abs_diff.iter().all(|d| *d == 0.0);
+    ResimReport {
         recording: old.file.clone(),
-        resimulated: new_path.display().to_string(),
-        tol: args.tol,
+        resimulated: new.file.clone(),
+        tol: tol.tau,
+        state_tol: tol.state,
         cycles_recorded: old.cycles.len() as u64,
         cycles_resimulated: new.cycles.len() as u64,
+        bit_identical: same_length && zero(&q) && zero(&qd) && zero(&tau),
         pass: same_length
             && q.cycles_beyond == 0
             && qd.cycles_beyond == 0
@@ -159,5 +235,5 @@ fn resim_in(
         q,
         qd,
         tau,
-    })
+    }
 }
