@@ -169,7 +169,7 @@ fn run_mode(
         // The golden pins hilo's built-in laws; an external process is the user's own,
         // built outside `cargo build` (and not necessarily deterministic).
         return Err(GoldenError::Skip(format!(
-            "skipped: the controller is an external command (`{}`), not a built-in law",
+            "no golden: the controller is an external command (`{}`), not a built-in law",
             c.command.join(" ")
         )));
     }
