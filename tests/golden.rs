@@ -1,7 +1,7 @@
 //! Golden suites (`hilo test --golden DIR`, `--update-golden DIR`): the committed
 //! goldens of the seed scenarios pass; a law with one gain off by 1 % fails, naming the
-//! scenario and its first divergent cycle; a missing golden is an error; fresh goldens
-//! re-simulate bit-identically (`hilo resim`) and pass.
+//! scenario and its first divergent cycle; a missing or truncated golden is an error;
+//! fresh goldens re-simulate bit-identically (`hilo resim`) and pass.
 
 mod common;
 use common::*;
@@ -173,20 +173,36 @@ fn a_perturbed_law_fails_naming_the_scenario_and_its_first_divergent_cycle() {
 }
 
 #[test]
-fn a_missing_golden_is_a_named_error_not_a_pass() {
-    let empty = tmpdir("gd-none");
+fn a_missing_or_truncated_golden_is_a_named_error_not_a_pass() {
+    let dir = tmpdir("gd-none");
+    // No fl-pd.mcap; an impedance.mcap cut in half.
+    let bytes = std::fs::read(golden_dir().join("impedance.mcap")).unwrap();
+    std::fs::write(dir.join("impedance.mcap"), &bytes[..bytes.len() / 2]).unwrap();
     let fl = root().join("scenarios/fl-pd.toml").display().to_string();
-    let e = empty.display().to_string();
-    let (out, r) = golden_suite(&["--golden", &e, &fl], "gd-miss");
+    let imp = root()
+        .join("scenarios/impedance.toml")
+        .display()
+        .to_string();
+    let d = dir.display().to_string();
+    let (out, r) = golden_suite(&["--golden", &d, &fl, &imp], "gd-miss");
     assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
-    let c = case(&r, "fl-pd");
-    assert_eq!(c["result"], "fail", "{c}");
-    let reason = c["reason"].as_str().unwrap();
-    assert!(
-        reason.contains("fl-pd.mcap: no golden recording for scenario `fl-pd`"),
-        "{reason}"
-    );
-    let _ = std::fs::remove_dir_all(&empty);
+    for (name, want) in [
+        (
+            "fl-pd",
+            "fl-pd.mcap: no golden recording for scenario `fl-pd`",
+        ),
+        ("impedance", "impedance.mcap: not a readable hilo recording"),
+    ] {
+        let c = case(&r, name);
+        assert_eq!(
+            (&c["result"], &c["exit"]),
+            (&"fail".into(), &2.into()),
+            "{c}"
+        );
+        let reason = c["reason"].as_str().unwrap();
+        assert!(reason.contains(want), "{reason}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
