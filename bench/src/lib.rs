@@ -6,6 +6,7 @@
 pub mod baselines;
 pub mod gap;
 pub mod matrix;
+pub mod pairs;
 pub mod report;
 
 use std::io::IsTerminal;
@@ -88,6 +89,10 @@ pub struct BenchArgs {
     /// (`monitor --feed direct`), which shows what the tap saves.
     #[arg(long)]
     pub no_direct_baseline: bool,
+    /// Interleaved loop/baseline pairs the headline ratios are the median of (each a
+    /// short round of their cells and baselines, alternating); the spread is reported.
+    #[arg(long, default_value_t = 5, value_name = "N")]
+    pub pairs: u32,
     /// Print the plan and exit.
     #[arg(long)]
     pub list: bool,
@@ -131,6 +136,8 @@ pub struct BaselineSpec {
     pub rate_hz: u32,
     pub iters: u64,
     pub warmup: u64,
+    /// The interleaved pair (round) of the headline ratios this belongs to.
+    pub pair: Option<u32>,
 }
 
 impl BaselineSpec {
@@ -149,6 +156,7 @@ impl BaselineSpec {
             wait: self.wait.into(),
             rt: self.rt,
             rate_hz: self.rate_hz,
+            pair: self.pair,
             ..Baseline::default()
         };
         b.id()
@@ -257,6 +265,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             rate_hz,
             iters,
             warmup: (iters / 10).max(10),
+            pair: None,
         })
     };
     let cell = |wait, mode, c: &Controller, monitors, rt, seconds: f64| {
@@ -278,6 +287,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             cycles,
             soak: false,
             direct_feed: false,
+            pair: None,
         })
     };
     // The twin of a 16-monitor cell whose monitors bypass the plant's tap.
@@ -291,15 +301,12 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
     let secs = a.cell_seconds;
     let ns_iters = |hz: u32| ((hz as f64 * secs) as u64).max(a.min_paced_cycles.max(100));
     if a.quick {
-        // The figures the ratios need, pinned, plus one monitor and one 10 kHz cell.
+        // The pairs carry the ratios' inputs; besides them: the floor, the event
+        // transport, every controller's compute, the monitors, event and 10 kHz cells.
         let r = &ctrls[0];
         items.push(bl("floor", "spin", true, 0, spin_iters));
-        items.push(bl("iceoryx2", "spin", true, 0, spin_iters));
         items.push(bl("iceoryx2", "event", true, 0, block_iters));
-        items.push(bl("uds", "event", true, 0, block_iters));
-        items.push(bl("uds", "spin", true, 0, spin_iters));
-        items.push(bl("nanosleep", "sleep", true, 1000, ns_iters(1000)));
-        for c in ctrls {
+        for c in &ctrls[1..] {
             items.push(cell(WaitMode::Spin, Mode::Lockstep, c, 0, true, secs));
         }
         items.push(cell(WaitMode::Spin, Mode::Lockstep, r, 16, true, secs));
@@ -314,11 +321,9 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             )));
         }
         items.push(cell(WaitMode::Event, Mode::Lockstep, r, 0, true, secs));
-        items.push(cell(WaitMode::Hybrid, Mode::Lockstep, r, 0, true, secs));
-        items.push(cell(WaitMode::Spin, Mode::Paced(1000), r, 0, true, secs));
         items.push(cell(WaitMode::Event, Mode::Paced(1000), r, 0, true, secs));
-        items.push(cell(WaitMode::Hybrid, Mode::Paced(1000), r, 0, true, secs));
         items.push(cell(WaitMode::Spin, Mode::Paced(10_000), r, 0, true, secs));
+        items.extend(pair_rounds(a, r, true)?);
         return Ok(items);
     }
     items.push(bl("floor", "spin", true, 0, spin_iters));
@@ -362,6 +367,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             }
         }
     }
+    items.extend(pair_rounds(a, &ctrls[0], rts.contains(&true))?);
     if a.soak > 0.0 {
         if let Item::Cell(mut c) = cell(
             WaitMode::Spin,
@@ -376,6 +382,71 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
         }
     }
     Ok(items)
+}
+
+/// The headline ratios' inputs as `--pairs` rounds (docs/performance.md, "Ratios
+/// from pairs"): in each, baselines and loop cells of the reference controller
+/// alternate (B L B L …), so every ratio's two sides run seconds apart; every other
+/// round runs in reverse order. `--quick` rounds are shorter (a quarter of the cycles
+/// and round trips, paced cells at least 3000 cycles instead of --min-paced-cycles).
+pub fn pair_rounds(a: &BenchArgs, r: &Controller, rt: bool) -> Result<Vec<Item>, String> {
+    if a.pairs == 0 {
+        return Err("--pairs must be ≥ 1 (5 or more for a stable median)".into());
+    }
+    let scale = if a.quick { 4 } else { 1 };
+    let spin_iters = (a.iters / scale).max(100);
+    let block_iters = (a.iters / 5 / scale).max(100);
+    let lockstep = (a.lockstep_cycles / scale).max(100);
+    let min_paced = if a.quick {
+        a.min_paced_cycles.min(3000)
+    } else {
+        a.min_paced_cycles
+    };
+    let paced_s = a.cell_seconds.max(min_paced as f64 / 1000.0);
+    let ns_iters = ((1000.0 * paced_s) as u64).max(100);
+    let mut out = Vec::new();
+    for k in 0..a.pairs {
+        let bl = |kind, wait, rate_hz, iters: u64| {
+            Item::Baseline(BaselineSpec {
+                kind,
+                wait,
+                rt,
+                rate_hz,
+                iters,
+                warmup: (iters / 10).max(10),
+                pair: Some(k),
+            })
+        };
+        let cell = |wait, mode| {
+            Item::Cell(CellSpec {
+                wait,
+                mode,
+                controller: r.clone(),
+                monitors: 0,
+                rt,
+                seconds: paced_s,
+                cycles: lockstep,
+                soak: false,
+                direct_feed: false,
+                pair: Some(k),
+            })
+        };
+        let mut round = vec![
+            bl("iceoryx2", "spin", 0, spin_iters),
+            cell(WaitMode::Spin, Mode::Lockstep),
+            bl("uds", "spin", 0, spin_iters),
+            cell(WaitMode::Hybrid, Mode::Lockstep),
+            bl("uds", "event", 0, block_iters),
+            cell(WaitMode::Spin, Mode::Paced(1000)),
+            bl("nanosleep", "sleep", 1000, ns_iters),
+            cell(WaitMode::Hybrid, Mode::Paced(1000)),
+        ];
+        if k % 2 == 1 {
+            round.reverse();
+        }
+        out.extend(round);
+    }
+    Ok(out)
 }
 
 /// A one-line progress display: `[i/n] elapsed, ETA, what runs now`.
@@ -568,6 +639,7 @@ fn run_baseline(
         load1: load,
         hist_log: hlog_rel,
         failure,
+        pair: b.pair,
     }
 }
 
@@ -723,7 +795,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
         .unwrap_or(0)
         .saturating_sub(steal0);
     let reference = ctrls[0].name.clone();
-    rep.ratios = report::compute_ratios(&rep.cells, &rep.baselines, &reference);
+    rep.ratios = pairs::paired_ratios(&rep.cells, &rep.baselines, &reference);
     rep.compute_p999_ns_max = rep.ratios.compute_p999_ns_max;
     rep.compute_p999_ns_by_controller = report::compute_by_controller(&rep.cells);
     rep.monitor_effect = report::monitor_effect(&rep.cells);
@@ -758,27 +830,45 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
 }
 
 fn print_summary(r: &BenchReport) {
-    let f = |v: Option<f64>| report::fmt_ratio(v);
-    println!("ratios (this run):");
+    let q = &r.ratios;
+    let f = |key: &str, v: Option<f64>| pairs::fmt_with_spread(q, key, v);
     println!(
-        "  loop_vs_iceoryx2_p50   {}  (transport only {})",
-        f(r.ratios.loop_vs_iceoryx2_p50),
-        f(r.ratios.loop_transport_vs_iceoryx2_p50)
+        "ratios (this run; median of {} interleaved pairs, min–max beside):",
+        q.pairs
     );
-    println!("  loop_vs_uds_p50        {}", f(r.ratios.loop_vs_uds_p50));
+    for (key, v) in [
+        ("loop_vs_iceoryx2_p50", q.loop_vs_iceoryx2_p50),
+        (
+            "loop_transport_vs_iceoryx2_p50",
+            q.loop_transport_vs_iceoryx2_p50,
+        ),
+        ("loop_vs_uds_p50", q.loop_vs_uds_p50),
+        ("loop_vs_uds_spin_p50", q.loop_vs_uds_spin_p50),
+        ("loop_vs_floor_p50", q.loop_vs_floor_p50),
+        ("wake_vs_nanosleep_p99", q.wake_vs_nanosleep_p99),
+        (
+            "wake_vs_nanosleep_p99_hybrid",
+            q.wake_vs_nanosleep_p99_hybrid,
+        ),
+        ("wake_vs_nanosleep_p99_event", q.wake_vs_nanosleep_p99_event),
+        ("hybrid_vs_spin_lockstep_p50", q.hybrid_vs_spin_lockstep_p50),
+        ("hybrid_vs_uds_p50", q.hybrid_vs_uds_p50),
+        ("hybrid_vs_spin_paced1k_p50", q.hybrid_vs_spin_paced1k_p50),
+        (
+            "paced1k_hybrid_cpu_plant_pct",
+            q.paced1k_hybrid_cpu_plant_pct,
+        ),
+        (
+            "paced1k_hybrid_cpu_controller_pct",
+            q.paced1k_hybrid_cpu_controller_pct,
+        ),
+    ] {
+        println!("  {key:<34} {}", f(key, v));
+    }
     println!(
-        "  loop_vs_uds_spin_p50   {}",
-        f(r.ratios.loop_vs_uds_spin_p50)
-    );
-    println!("  loop_vs_floor_p50      {}", f(r.ratios.loop_vs_floor_p50));
-    println!(
-        "  wake_vs_nanosleep_p99  {}  (event cell {})",
-        f(r.ratios.wake_vs_nanosleep_p99),
-        f(r.ratios.wake_vs_nanosleep_p99_event)
-    );
-    println!(
-        "  compute_p999_ns_max    {}",
-        r.ratios.compute_p999_ns_max.map_or("—".to_string(), fmt_ns)
+        "  {:<34} {}",
+        "compute_p999_ns_max",
+        q.compute_p999_ns_max.map_or("—".to_string(), fmt_ns)
     );
     for t in &r.targets {
         println!(

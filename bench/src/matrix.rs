@@ -71,6 +71,8 @@ pub struct CellSpec {
     /// Monitors subscribe to the loop's services themselves (`monitor --feed direct`)
     /// instead of the plant's tap: the same-run baseline of what the tap saves.
     pub direct_feed: bool,
+    /// The interleaved pair (round) of the headline ratios this cell belongs to.
+    pub pair: Option<u32>,
 }
 
 impl CellSpec {
@@ -88,7 +90,7 @@ impl CellSpec {
             if self.direct_feed { "direct" } else { "" },
             if self.rt { "rt" } else { "nort" },
             if self.soak { "-soak" } else { "" }
-        )
+        ) + &self.pair.map_or(String::new(), |k| format!("-pair{k}"))
     }
     /// Expected wall time (for the ETA and the timeout), s.
     pub fn expected_s(&self) -> f64 {
@@ -166,6 +168,9 @@ pub struct CellResult {
     pub wall_s: f64,
     /// Set when a role failed or timed out.
     pub failure: Option<String>,
+    /// The interleaved pair (round) of the headline ratios; `None`: a matrix cell.
+    #[serde(default)]
+    pub pair: Option<u32>,
 }
 
 impl CellResult {
@@ -278,6 +283,7 @@ pub fn run_cell(
         rt: spec.rt,
         load1: load1(),
         hist_log: hlog_rel.clone(),
+        pair: spec.pair,
         ..CellResult::default()
     };
 

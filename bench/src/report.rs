@@ -27,6 +27,10 @@ pub struct Baseline {
     pub load1: f64,
     pub hist_log: String,
     pub failure: Option<String>,
+    /// Which interleaved pair (round) of the headline ratios this ran in; `None`: a
+    /// matrix item.
+    #[serde(default)]
+    pub pair: Option<u32>,
 }
 
 impl Baseline {
@@ -37,10 +41,11 @@ impl Baseline {
             String::new()
         };
         format!(
-            "{}-{}{rate}-{}",
+            "{}-{}{rate}-{}{}",
             self.kind,
             self.wait,
-            if self.rt { "rt" } else { "nort" }
+            if self.rt { "rt" } else { "nort" },
+            self.pair.map_or(String::new(), |k| format!("-pair{k}"))
         )
     }
     fn ok(&self) -> bool {
@@ -68,6 +73,32 @@ pub struct Ratios {
     pub loop_transport_vs_iceoryx2_p50: Option<f64>,
     /// The worst controller's compute p99.9 (each controller's lockstep spin cell), ns.
     pub compute_p999_ns_max: Option<u64>,
+    /// Lockstep hybrid round trip p50 / lockstep spin p50.
+    #[serde(default)]
+    pub hybrid_vs_spin_lockstep_p50: Option<f64>,
+    /// Lockstep hybrid round trip p50 / blocking UDS ping-pong p50.
+    #[serde(default)]
+    pub hybrid_vs_uds_p50: Option<f64>,
+    /// Paced 1 kHz hybrid round trip p50 / paced 1 kHz spin p50.
+    #[serde(default)]
+    pub hybrid_vs_spin_paced1k_p50: Option<f64>,
+    /// Paced 1 kHz hybrid wake-up p99 / plain clock_nanosleep 1 kHz p99.
+    #[serde(default)]
+    pub wake_vs_nanosleep_p99_hybrid: Option<f64>,
+    /// Not a ratio but handled like one (median of the pairs): the plant's CPU in the
+    /// paced 1 kHz hybrid cell, % of one core.
+    #[serde(default)]
+    pub paced1k_hybrid_cpu_plant_pct: Option<f64>,
+    /// The same for the controller.
+    #[serde(default)]
+    pub paced1k_hybrid_cpu_controller_pct: Option<f64>,
+    /// How many interleaved loop/baseline pairs the paired figures above are the median
+    /// of (0: a run without pairs, each figure from one cell and one baseline).
+    #[serde(default)]
+    pub pairs: u32,
+    /// `<key>_spread`: min and max over the pairs of each paired figure, beside its median.
+    #[serde(flatten, default)]
+    pub spread: BTreeMap<String, super::pairs::Spread>,
 }
 
 /// A target (docs/performance.md, "Ratios and targets") and whether this run met it.
@@ -173,6 +204,8 @@ pub struct RefCells<'a> {
     pub lockstep_spin: Option<&'a CellResult>,
     pub paced1k_spin: Option<&'a CellResult>,
     pub paced1k_event: Option<&'a CellResult>,
+    pub lockstep_hybrid: Option<&'a CellResult>,
+    pub paced1k_hybrid: Option<&'a CellResult>,
 }
 
 pub fn ref_cells<'a>(cells: &'a [CellResult], reference: &str) -> RefCells<'a> {
@@ -180,6 +213,10 @@ pub fn ref_cells<'a>(cells: &'a [CellResult], reference: &str) -> RefCells<'a> {
         lockstep_spin: pick(cells, reference, |c| c.is_lockstep() && c.wait == "spin"),
         paced1k_spin: pick(cells, reference, |c| c.rate_hz == 1000 && c.wait == "spin"),
         paced1k_event: pick(cells, reference, |c| c.rate_hz == 1000 && c.wait == "event"),
+        lockstep_hybrid: pick(cells, reference, |c| c.is_lockstep() && c.wait == "hybrid"),
+        paced1k_hybrid: pick(cells, reference, |c| {
+            c.rate_hz == 1000 && c.wait == "hybrid"
+        }),
     }
 }
 
@@ -215,6 +252,23 @@ pub fn compute_ratios(cells: &[CellResult], bl: &[Baseline], reference: &str) ->
     };
     out.wake_vs_nanosleep_p99 = wake(r.paced1k_spin);
     out.wake_vs_nanosleep_p99_event = wake(r.paced1k_event);
+    out.wake_vs_nanosleep_p99_hybrid = wake(r.paced1k_hybrid);
+    if let Some(h) = r.lockstep_hybrid {
+        let p50 = h.round_trip_ns.p50;
+        if let Some(s) = r.lockstep_spin {
+            out.hybrid_vs_spin_lockstep_p50 = ratio(p50, s.round_trip_ns.p50);
+        }
+        if let Some(b) = pick_baseline(bl, "uds", "event", h.rt, 0) {
+            out.hybrid_vs_uds_p50 = ratio(p50, b.result.latency_ns.p50);
+        }
+    }
+    if let Some(h) = r.paced1k_hybrid {
+        if let Some(s) = r.paced1k_spin {
+            out.hybrid_vs_spin_paced1k_p50 = ratio(h.round_trip_ns.p50, s.round_trip_ns.p50);
+        }
+        out.paced1k_hybrid_cpu_plant_pct = Some(h.cpu.plant_pct);
+        out.paced1k_hybrid_cpu_controller_pct = Some(h.cpu.controller_pct);
+    }
     out.compute_p999_ns_max = compute_by_controller(cells).values().copied().max();
     out
 }
@@ -309,21 +363,47 @@ pub fn targets(
     soak: Option<&str>,
     reference: &str,
 ) -> Vec<Target> {
-    let mut t = vec![
-        target(
-            "loop_vs_iceoryx2_p50",
-            "≤ 1.3",
-            r.loop_vs_iceoryx2_p50,
-            1.3,
-            match r.loop_transport_vs_iceoryx2_p50 {
-                Some(x) => format!(
-                    "the round trip includes the controller's compute; transport alone (out + back) is {x:.2}× raw iceoryx2"
-                ),
-                None => String::new(),
-            },
+    // The paired figures carry their spread over the pairs in the note.
+    let spread = |key: &str| match r.spread.get(&format!("{key}_spread")) {
+        Some(s) => format!(
+            "median of {} pairs, spread {}–{}",
+            s.pairs,
+            fmt_ratio(Some(s.min)),
+            fmt_ratio(Some(s.max))
         ),
-        target("loop_vs_uds_p50", "≤ 0.05", r.loop_vs_uds_p50, 0.05, String::new()),
-        target(
+        None => String::new(),
+    };
+    let join = |a: String, b: String| match (a.is_empty(), b.is_empty()) {
+        (true, _) => b,
+        (_, true) => a,
+        _ => format!("{a}; {b}"),
+    };
+    let paired = |key: &str, want: &str, value: Option<f64>, limit: f64, note: String| {
+        target(key, want, value, limit, join(spread(key), note))
+    };
+    let mut t = vec![
+        paired(
+            "loop_vs_iceoryx2_p50",
+            "≤ 1.2",
+            r.loop_vs_iceoryx2_p50,
+            1.2,
+            "the round trip includes the controller's compute".into(),
+        ),
+        paired(
+            "loop_transport_vs_iceoryx2_p50",
+            "≤ 1.1",
+            r.loop_transport_vs_iceoryx2_p50,
+            1.1,
+            "transport out + back, without the compute".into(),
+        ),
+        paired(
+            "loop_vs_uds_p50",
+            "≤ 0.05",
+            r.loop_vs_uds_p50,
+            0.05,
+            String::new(),
+        ),
+        paired(
             "loop_vs_uds_spin_p50",
             "≤ 0.5",
             r.loop_vs_uds_spin_p50,
@@ -337,15 +417,57 @@ pub fn targets(
             met: None,
             note: "how far the loop is from what the hardware allows".into(),
         },
-        target(
+        paired(
             "wake_vs_nanosleep_p99",
             "≤ 0.1",
             r.wake_vs_nanosleep_p99,
             0.1,
-            match r.wake_vs_nanosleep_p99_event {
-                Some(x) => format!("event-wait 1 kHz cell: {}", fmt_ratio(Some(x))),
-                None => String::new(),
+            match (
+                r.wake_vs_nanosleep_p99_hybrid,
+                r.wake_vs_nanosleep_p99_event,
+            ) {
+                (h, e) if h.is_some() || e.is_some() => format!(
+                    "paced 1 kHz spin cell; hybrid cell: {}, event cell: {}",
+                    fmt_ratio(h),
+                    fmt_ratio(e)
+                ),
+                _ => String::new(),
             },
+        ),
+        paired(
+            "hybrid_vs_spin_lockstep_p50",
+            "≤ 1.3",
+            r.hybrid_vs_spin_lockstep_p50,
+            1.3,
+            String::new(),
+        ),
+        paired(
+            "hybrid_vs_uds_p50",
+            "≤ 0.5",
+            r.hybrid_vs_uds_p50,
+            0.5,
+            "lockstep hybrid / blocking UDS".into(),
+        ),
+        paired(
+            "hybrid_vs_spin_paced1k_p50",
+            "≤ 2",
+            r.hybrid_vs_spin_paced1k_p50,
+            2.0,
+            String::new(),
+        ),
+        paired(
+            "paced1k_hybrid_cpu_plant_pct",
+            "≤ 10 %",
+            r.paced1k_hybrid_cpu_plant_pct,
+            10.0,
+            "% of one core".into(),
+        ),
+        paired(
+            "paced1k_hybrid_cpu_controller_pct",
+            "≤ 10 %",
+            r.paced1k_hybrid_cpu_controller_pct,
+            10.0,
+            "% of one core".into(),
         ),
         target(
             "compute_p999_ns_max",
@@ -722,6 +844,32 @@ mod tests {
     }
 
     #[test]
+    fn hybrid_ratios_compare_with_spin_and_blocking_uds_in_the_same_set() {
+        let mut h = cell("h", "hybrid", 0, 0, true, "fl-pd");
+        h.round_trip_ns.p50 = 2600;
+        let mut hp = cell("hp", "hybrid", 1000, 0, true, "fl-pd");
+        hp.round_trip_ns.p50 = 12_000;
+        hp.wake_latency_ns.p99 = 5000;
+        hp.cpu.plant_pct = 4.5;
+        hp.cpu.controller_pct = 3.0;
+        let mut sp = cell("sp", "spin", 1000, 0, true, "fl-pd");
+        sp.round_trip_ns.p50 = 8000;
+        let cells = vec![cell("s", "spin", 0, 0, true, "fl-pd"), h, hp, sp];
+        let r = compute_ratios(&cells, &baselines(), "fl-pd");
+        assert_eq!(r.hybrid_vs_spin_lockstep_p50, Some(1.3));
+        assert_eq!(r.hybrid_vs_uds_p50, Some(2600.0 / 80_000.0));
+        assert_eq!(r.hybrid_vs_spin_paced1k_p50, Some(1.5));
+        assert_eq!(r.wake_vs_nanosleep_p99_hybrid, Some(0.02));
+        assert_eq!(r.paced1k_hybrid_cpu_plant_pct, Some(4.5));
+        assert_eq!(r.paced1k_hybrid_cpu_controller_pct, Some(3.0));
+        let t = targets(&r, &cells, None, "fl-pd");
+        let get = |n: &str| t.iter().find(|x| x.name == n).unwrap().met;
+        assert_eq!(get("hybrid_vs_spin_lockstep_p50"), Some(true));
+        assert_eq!(get("hybrid_vs_spin_paced1k_p50"), Some(true));
+        assert_eq!(get("paced1k_hybrid_cpu_plant_pct"), Some(true));
+    }
+
+    #[test]
     fn missing_inputs_give_null_not_zero_and_failed_cells_are_skipped() {
         let mut c = cell("a", "spin", 0, 0, true, "fl-pd");
         c.failure = Some("plant exited with code 1".into());
@@ -788,7 +936,9 @@ mod tests {
         let r = compute_ratios(&cells, &baselines(), "fl-pd");
         let t = targets(&r, &cells, None, "fl-pd");
         let get = |n: &str| t.iter().find(|x| x.name == n).unwrap();
-        assert_eq!(get("loop_vs_iceoryx2_p50").met, Some(true)); // 1.25
+        assert_eq!(get("loop_vs_iceoryx2_p50").met, Some(false)); // 1.25 > 1.2
+        assert_eq!(get("loop_transport_vs_iceoryx2_p50").met, Some(true)); // 0.875
+        assert_eq!(get("hybrid_vs_spin_lockstep_p50").met, None); // no hybrid cell
         assert_eq!(get("loop_vs_uds_p50").met, Some(true)); // 0.025
         assert_eq!(get("loop_vs_uds_spin_p50").met, Some(false)); // 0.625
         assert_eq!(get("loop_vs_floor_p50").met, None);
