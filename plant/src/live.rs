@@ -20,7 +20,7 @@ use shared::params::RobotParams;
 use shared::report::{write_json, PlantReport};
 use shared::scenario::Scenario;
 use shared::signals;
-use shared::wait::SpinBudget;
+use shared::wait::{SpinBudget, WakeMargin};
 
 use crate::external_force::{joint_torque, ForceProfile};
 use crate::fallback::{validate, Applied, Fallback, Fault};
@@ -40,7 +40,9 @@ pub struct LiveArgs {
     /// Torque deadline after each tick, µs (default: the scenario's fraction of the period, ½).
     #[arg(long, value_name = "US")]
     pub deadline_us: Option<f64>,
-    /// Stop sleeping this long before each tick and spin, µs (default: the scenario's, 150).
+    /// Cap of the wake-up margin: the plant stops sleeping at most this long before each
+    /// tick and spins; below it the margin follows the measured sleep overshoot
+    /// (shared/src/wait.rs, `WakeMargin`), µs (default: the scenario's, 300).
     #[arg(long, value_name = "US")]
     pub spin_margin_us: Option<f64>,
     /// At exit, write the cycle histograms as an HdrHistogram interval log here.
@@ -135,6 +137,7 @@ struct Plan {
     period: u64,
     dt: f64,
     deadline: u64,
+    /// Cap of the wake-up margin, ns.
     margin: u64,
     planned: u64,
     lockstep: bool,
@@ -240,6 +243,8 @@ struct Plant<'a, R, const TD: usize, const NP: usize> {
     h: Hists,
     c: Counters,
     stats_msg: StatsMsg,
+    /// How long before each tick the sleep ends (learned from its overshoots).
+    margin: WakeMargin,
     /// When the handshake ended (the loop's clock origin) and the previous wake-up.
     t0: u64,
     w_prev: u64,
@@ -276,6 +281,7 @@ where
             q: Vec4::from(sc.q0),
             qd: Vec4::from(sc.qd0),
             tau_prev: Vec4::zeros(),
+            margin: WakeMargin::new(plan.margin),
             model,
             sc,
             plan,
@@ -344,7 +350,11 @@ where
             return 0;
         }
         let t_k = self.t0 + seq * self.plan.period;
-        let w = sleep_then_spin_until(t_k, self.plan.margin);
+        let woke = sleep_then_spin_until(t_k, self.margin.margin_ns());
+        if let Some(o) = woke.overshoot_ns {
+            self.margin.observe(o);
+        }
+        let w = woke.at_ns;
         let late = w - t_k;
         self.h.wake.record(late);
         if late >= STALL_NS {

@@ -18,7 +18,10 @@ pub struct RunConfig {
     pub lockstep: bool,
     /// Torque deadline as a fraction of the period (0 < D/T ≤ 1; default ½).
     pub deadline_fraction: f64,
-    /// How long before each tick the plant stops sleeping and starts spinning, µs.
+    /// Cap of the wake-up margin, µs: a paced plant stops sleeping at most this long
+    /// before each tick and spins to it; below the cap the margin follows this machine's
+    /// measured sleep overshoot (shared/src/wait.rs). The paced hybrid controller's
+    /// pre-wake margin has the same cap.
     pub spin_margin_us: f64,
     /// Manipulability experiment: `hilo run` runs the loop again with Ψ = 0 and
     /// reports both means (a launcher instruction, not a controller setting).
@@ -33,7 +36,7 @@ impl Default for RunConfig {
             substeps: 1,
             lockstep: false,
             deadline_fraction: 0.5,
-            spin_margin_us: 150.0,
+            spin_margin_us: 300.0,
             compare_without_subtask: false,
         }
     }

@@ -36,20 +36,35 @@ pub fn sleep_until_ns(t_ns: u64) {
     }
 }
 
+/// What [`sleep_then_spin_until`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Woke {
+    /// The wake time: the first clock read ≥ the deadline.
+    pub at_ns: u64,
+    /// How late the sleep itself woke (woke − asked), ns; `None` if it did not sleep
+    /// (already within the margin). What a wake-up margin must cover.
+    pub overshoot_ns: Option<u64>,
+}
+
 /// Sleep until shortly before `t_ns` (by `margin_ns`), then spin until `t_ns`.
 /// The sleep absorbs most of the wait cheaply; the spin removes the wake-up latency
-/// of the scheduler from the deadline. Returns the wake time (first read ≥ t_ns).
-pub fn sleep_then_spin_until(t_ns: u64, margin_ns: u64) -> u64 {
+/// of the scheduler from the deadline.
+pub fn sleep_then_spin_until(t_ns: u64, margin_ns: u64) -> Woke {
+    let mut overshoot_ns = None;
     if t_ns > margin_ns {
         let coarse = t_ns - margin_ns;
         if now_ns() < coarse {
             sleep_until_ns(coarse);
+            overshoot_ns = Some(now_ns().saturating_sub(coarse));
         }
     }
     loop {
         let n = now_ns();
         if n >= t_ns {
-            return n;
+            return Woke {
+                at_ns: n,
+                overshoot_ns,
+            };
         }
         std::hint::spin_loop();
     }
@@ -85,6 +100,13 @@ mod tests {
         );
         let target = now_ns() + 1_000_000;
         let w = sleep_then_spin_until(target, 200_000);
-        assert!(w >= target);
+        assert!(w.at_ns >= target);
+        assert!(
+            w.overshoot_ns.is_some(),
+            "1 ms ahead with a 0.2 ms margin: it slept"
+        );
+        // Inside the margin already: no sleep, so no overshoot to learn from.
+        let target = now_ns() + 50_000;
+        assert_eq!(sleep_then_spin_until(target, 200_000).overshoot_ns, None);
     }
 }

@@ -65,8 +65,27 @@ pub fn lock_memory() -> Result<(), String> {
     Ok(())
 }
 
-/// Apply the requested knobs, printing a one-line warning for each that failed.
+/// Make the calling thread's timed sleeps wake at their deadline, not up to the
+/// default 50 µs of timer slack later (the kernel may batch a normal thread's timer
+/// expiries within its slack; SCHED_FIFO threads have none). A paced loop's wake-up
+/// margin would otherwise have to cover the slack too, as spin.
+pub fn no_timer_slack() -> Result<(), String> {
+    // SAFETY: PR_SET_TIMERSLACK takes an integer and touches no memory of ours.
+    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) } != 0 {
+        return Err(format!(
+            "cannot set the timer slack: {}",
+            std::io::Error::last_os_error()
+        ));
+    }
+    Ok(())
+}
+
+/// Apply the requested knobs, printing a one-line warning for each that failed; and
+/// always [`no_timer_slack`] (the loop roles call this on their loop thread).
 pub fn apply(role: &str, cpu: Option<usize>, fifo: Option<i32>, mlock: bool) {
+    if let Err(e) = no_timer_slack() {
+        eprintln!("{role}: warning: {e}");
+    }
     if let Some(c) = cpu {
         if let Err(e) = pin_to_cpu(c) {
             eprintln!("{role}: warning: {e}");

@@ -72,6 +72,85 @@ impl SpinBudget {
     }
 }
 
+/// Overshoots per recompute of the [`WakeMargin`].
+pub const MARGIN_WINDOW: usize = 256;
+/// The order statistic the margin covers: the `MARGIN_RANK`-th largest overshoot of
+/// the window (3rd of 256: ≈ p99), so ≈ 1 % of wake-ups may come late, by little.
+pub const MARGIN_RANK: usize = 3;
+/// Never a margin below this: the spin must at least cover reading the clock and the
+/// overshoot's own jitter on a quiet machine.
+pub const MARGIN_MIN_NS: u64 = 5_000;
+/// Added to the covered overshoot (plus 1/8 of it): headroom for a window that
+/// happened to be quieter than the next.
+pub const MARGIN_SLACK_NS: u64 = 2_000;
+
+/// A paced loop's wake-up margin: it sleeps (`clock_nanosleep`, absolute) until
+/// `margin` before its tick, then spins to the tick. Too small a margin and the sleep's
+/// overshoot makes the tick late (what plain `clock_nanosleep` suffers); too large and
+/// the spin burns the core. This machine's overshoot (woke − asked) varies with its
+/// load (≈ 20–60 µs quiet, hundreds of µs in a VM whose vCPU the host descheduled), so
+/// the margin is measured, not fixed.
+///
+/// **Rule.** Keep the last [`MARGIN_WINDOW`] overshoots; after every window the margin
+/// becomes `clamp(o + o/8 + MARGIN_SLACK_NS, MARGIN_MIN_NS, cap)` with `o` the
+/// [`MARGIN_RANK`]-th largest overshoot of the window. Until the first window is full
+/// the margin is the cap (the safe side). An overshoot beyond the current margin (a
+/// late tick) raises the margin at once to cover it (capped), so a machine that became
+/// loaded is followed within one tick; the recompute lowers it again when the window
+/// shows that was a one-off.
+#[derive(Clone, Debug)]
+pub struct WakeMargin {
+    cap_ns: u64,
+    window: [u64; MARGIN_WINDOW],
+    n: usize,
+    margin_ns: u64,
+}
+
+impl WakeMargin {
+    /// A margin that starts at (and never exceeds) `cap_ns`.
+    pub fn new(cap_ns: u64) -> WakeMargin {
+        WakeMargin {
+            cap_ns,
+            window: [0; MARGIN_WINDOW],
+            n: 0,
+            margin_ns: cap_ns,
+        }
+    }
+
+    /// How long before the tick to stop sleeping, ns.
+    #[inline]
+    pub fn margin_ns(&self) -> u64 {
+        self.margin_ns
+    }
+
+    /// The cap.
+    pub fn cap_ns(&self) -> u64 {
+        self.cap_ns
+    }
+
+    /// Record one sleep's overshoot (woke − asked, ns).
+    #[inline]
+    pub fn observe(&mut self, overshoot_ns: u64) {
+        self.window[self.n] = overshoot_ns;
+        self.n += 1;
+        if overshoot_ns > self.margin_ns {
+            self.margin_ns = Self::cover(overshoot_ns).min(self.cap_ns);
+        }
+        if self.n == MARGIN_WINDOW {
+            self.n = 0;
+            let mut w = self.window;
+            w.sort_unstable();
+            self.margin_ns = Self::cover(w[MARGIN_WINDOW - MARGIN_RANK])
+                .max(MARGIN_MIN_NS)
+                .min(self.cap_ns);
+        }
+    }
+
+    fn cover(o: u64) -> u64 {
+        o.saturating_add(o / 8).saturating_add(MARGIN_SLACK_NS)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,5 +209,63 @@ mod tests {
         feed(&mut b, 2_500, WINDOW);
         assert_eq!(b.budget_ns(), 5_000);
         assert_eq!(b.max_ns(), 50_000);
+    }
+
+    fn overshoots(m: &mut WakeMargin, v: u64, n: usize) {
+        for _ in 0..n {
+            m.observe(v);
+        }
+    }
+
+    #[test]
+    fn margin_starts_at_the_cap_and_settles_on_the_covered_overshoot() {
+        let mut m = WakeMargin::new(500_000);
+        assert_eq!(m.margin_ns(), 500_000);
+        overshoots(&mut m, 40_000, MARGIN_WINDOW - 1);
+        assert_eq!(
+            m.margin_ns(),
+            500_000,
+            "no recompute before the window is full"
+        );
+        m.observe(40_000);
+        assert_eq!(m.margin_ns(), 40_000 + 5_000 + MARGIN_SLACK_NS);
+        assert_eq!(m.cap_ns(), 500_000);
+    }
+
+    #[test]
+    fn margin_covers_all_but_the_two_worst_of_the_window() {
+        let mut m = WakeMargin::new(1_000_000);
+        // Two rare outliers per window are left to come late; a third is covered.
+        overshoots(&mut m, 30_000, MARGIN_WINDOW - 2);
+        overshoots(&mut m, 400_000, 2);
+        assert_eq!(m.margin_ns(), 30_000 + 3_750 + MARGIN_SLACK_NS);
+        overshoots(&mut m, 30_000, MARGIN_WINDOW - 3);
+        overshoots(&mut m, 400_000, 3);
+        assert_eq!(m.margin_ns(), 400_000 + 50_000 + MARGIN_SLACK_NS);
+    }
+
+    #[test]
+    fn a_late_tick_raises_the_margin_at_once_and_the_window_lowers_it() {
+        let mut m = WakeMargin::new(300_000);
+        overshoots(&mut m, 20_000, MARGIN_WINDOW);
+        let quiet = m.margin_ns();
+        assert_eq!(quiet, 20_000 + 2_500 + MARGIN_SLACK_NS);
+        m.observe(100_000); // beyond the margin: the tick came late
+        assert_eq!(m.margin_ns(), 100_000 + 12_500 + MARGIN_SLACK_NS);
+        m.observe(1_000_000); // beyond even the cap
+        assert_eq!(m.margin_ns(), 300_000);
+        overshoots(&mut m, 20_000, MARGIN_WINDOW - 2);
+        assert_eq!(m.margin_ns(), quiet, "a one-off: back to the quiet margin");
+    }
+
+    #[test]
+    fn margin_floor_and_a_cap_below_it() {
+        let mut m = WakeMargin::new(200_000);
+        overshoots(&mut m, 100, MARGIN_WINDOW);
+        assert_eq!(m.margin_ns(), MARGIN_MIN_NS);
+        // A cap below the floor wins (`--spin-margin-us 0`: never spin before a tick).
+        let mut z = WakeMargin::new(0);
+        overshoots(&mut z, 50_000, MARGIN_WINDOW);
+        assert_eq!(z.margin_ns(), 0);
     }
 }
