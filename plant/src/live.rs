@@ -42,7 +42,7 @@ pub struct LiveArgs {
     pub deadline_us: Option<f64>,
     /// Cap of the wake-up margin: the plant stops sleeping at most this long before each
     /// tick and spins; below it the margin follows the measured sleep overshoot
-    /// (shared/src/wait.rs, `WakeMargin`), µs (default: the scenario's, 300).
+    /// (shared/src/wait.rs, `WakeMargin`), µs (default: the scenario's, 500).
     #[arg(long, value_name = "US")]
     pub spin_margin_us: Option<f64>,
     /// At exit, write the cycle histograms as an HdrHistogram interval log here.

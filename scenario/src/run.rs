@@ -36,7 +36,7 @@ impl Default for RunConfig {
             substeps: 1,
             lockstep: false,
             deadline_fraction: 0.5,
-            spin_margin_us: 300.0,
+            spin_margin_us: 500.0,
             compare_without_subtask: false,
         }
     }
