@@ -195,9 +195,18 @@ pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
         }
         files.sort();
     }
+    let discovered = given.is_empty();
     let mut out = Vec::new();
     for f in files {
         match shared::scenario::Scenario::load(Some(&f)) {
+            // An external controller process (`controller.command`) is not a law `hilo
+            // controller` can run: found by the default scan, it is not a bench subject.
+            Ok(s)
+                if discovered
+                    && matches!(
+                        s.controller,
+                        shared::scenario::ControllerConfig::Command(_)
+                    ) => {}
             Ok(s) => out.push(Controller {
                 scenario: f.clone(),
                 name: s.name.clone(),
