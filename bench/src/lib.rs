@@ -203,10 +203,7 @@ pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
             // controller` can run: found by the default scan, it is not a bench subject.
             Ok(s)
                 if discovered
-                    && matches!(
-                        s.controller,
-                        shared::scenario::ControllerConfig::Command(_)
-                    ) => {}
+                    && matches!(s.controller, shared::scenario::ControllerConfig::Command(_)) => {}
             Ok(s) => out.push(Controller {
                 scenario: f.clone(),
                 name: s.name.clone(),

@@ -299,20 +299,32 @@ pub fn compute_by_controller(cells: &[CellResult]) -> BTreeMap<String, u64> {
 /// 16 monitors against none, for every group measured both ways.
 pub fn monitor_effect(cells: &[CellResult]) -> Vec<MonitorEffect> {
     let mut out = Vec::new();
+    let same = |a: &CellResult, b: &CellResult| {
+        a.wait == b.wait
+            && a.mode == b.mode
+            && a.rate_hz == b.rate_hz
+            && a.scenario == b.scenario
+            && a.rt == b.rt
+    };
+    // The pairs repeat the reference cell 5 times: one entry per group, the matrix's own
+    // cell if there is one, else the first pair's (a `--quick` run has only those).
+    let counts = |c: &CellResult| {
+        c.pair.is_none()
+            || (c.pair == Some(0)
+                && !cells
+                    .iter()
+                    .any(|o| o.pair.is_none() && o.monitors == 0 && same(o, c)))
+    };
     for c0 in cells
         .iter()
-        .filter(|c| c.monitors == 0 && c.failure.is_none())
+        .filter(|c| c.monitors == 0 && c.failure.is_none() && counts(c))
     {
         let twin = |direct: bool| {
             cells.iter().find(|c| {
                 c.monitors == 16
                     && c.failure.is_none()
                     && (c.monitor_feed == "direct") == direct
-                    && c.wait == c0.wait
-                    && c.mode == c0.mode
-                    && c.rate_hz == c0.rate_hz
-                    && c.scenario == c0.scenario
-                    && c.rt == c0.rt
+                    && same(c, c0)
             })
         };
         if let Some(c16) = twin(false) {
@@ -908,8 +920,17 @@ mod tests {
             assert!((e[0].change_direct.unwrap() - 1.0).abs() < 1e-9);
         }
         // Without the baseline run there is no direct figure (not a zero).
-        let e = monitor_effect(&[c0, tap]);
+        let e = monitor_effect(&[c0.clone(), tap.clone()]);
         assert_eq!(e[0].change_direct, None);
+        // The pairs' copies of the mon0 cell add no entries beside the matrix's own…
+        let mut p0 = c0.clone();
+        p0.pair = Some(0);
+        let mut p1 = c0.clone();
+        p1.pair = Some(1);
+        let e = monitor_effect(&[c0, p0.clone(), p1.clone(), tap.clone()]);
+        assert_eq!(e.len(), 1);
+        // …and without it (a quick run) the first pair's stands in, once.
+        assert_eq!(monitor_effect(&[p0, p1, tap]).len(), 1);
     }
 
     #[test]
