@@ -28,7 +28,7 @@ pub enum OnOff {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct BenchArgs {
-    /// A small subset of the matrix and the baselines (under 3 minutes).
+    /// A small subset of the matrix and the baselines, and shorter pairs (≈ 2 minutes).
     #[arg(long)]
     pub quick: bool,
     /// Output directory: report.md, bench.json, hlog/ (HdrHistogram logs), logs/.
@@ -892,5 +892,88 @@ fn print_summary(r: &BenchReport) {
         + r.baselines.iter().filter(|b| b.failure.is_some()).count();
     if failed > 0 {
         println!("  {failed} item(s) failed: see the report");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: BenchArgs,
+    }
+
+    fn args(extra: &[&str]) -> BenchArgs {
+        Cli::parse_from(std::iter::once("bench").chain(extra.iter().copied())).a
+    }
+
+    fn fl_pd() -> Controller {
+        Controller {
+            scenario: "scenarios/fl-pd.toml".into(),
+            name: "fl-pd".into(),
+            kind: "fl-pd".into(),
+            rate_hz: 1000.0,
+        }
+    }
+
+    /// (is a baseline, pair) of each item.
+    fn shape(items: &[Item]) -> Vec<(bool, Option<u32>)> {
+        items
+            .iter()
+            .map(|i| match i {
+                Item::Baseline(b) => (true, b.pair),
+                Item::Cell(c) => (false, c.pair),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn pair_rounds_alternate_baselines_and_cells_and_reverse_every_other_round() {
+        for quick in [false, true] {
+            let a = args(if quick { &["--quick"] } else { &[] });
+            let items = pair_rounds(&a, &fl_pd(), true).unwrap();
+            let s = shape(&items);
+            assert_eq!(s.len(), 5 * 8, "quick {quick}: 5 pairs by default");
+            for (k, round) in s.chunks(8).enumerate() {
+                assert!(round.iter().all(|&(_, p)| p == Some(k as u32)));
+                // B L B L … in even rounds, L B L B … in odd ones.
+                let first_is_baseline = k % 2 == 0;
+                for (j, &(is_b, _)) in round.iter().enumerate() {
+                    assert_eq!(
+                        is_b,
+                        (j % 2 == 0) == first_is_baseline,
+                        "round {k} item {j}"
+                    );
+                }
+            }
+        }
+        // Quick pairs are shorter, but paced cells keep ≥ 3000 cycles at 1 kHz.
+        let full = pair_rounds(&args(&[]), &fl_pd(), true).unwrap();
+        let quick = pair_rounds(&args(&["--quick"]), &fl_pd(), true).unwrap();
+        let cycles = |items: &[Item]| match &items[1] {
+            Item::Cell(c) => c.cycles,
+            _ => 0,
+        };
+        assert!(cycles(&quick) < cycles(&full));
+        assert!(quick.iter().all(|i| match i {
+            Item::Cell(c) if c.mode == Mode::Paced(1000) => c.seconds >= 3.0,
+            _ => true,
+        }));
+        assert!(pair_rounds(&args(&["--pairs", "0"]), &fl_pd(), true).is_err());
+    }
+
+    #[test]
+    fn quick_plan_gets_its_ratio_inputs_from_the_pairs_only() {
+        let items = plan(&args(&["--quick"]), &[fl_pd()]).unwrap();
+        let untagged_iox_spin = items.iter().any(|i| {
+            matches!(i, Item::Baseline(b) if b.kind == "iceoryx2" && b.wait == "spin" && b.pair.is_none())
+        });
+        assert!(!untagged_iox_spin, "the ratio's baseline runs in the pairs");
+        let pairs: std::collections::BTreeSet<u32> =
+            shape(&items).into_iter().filter_map(|(_, p)| p).collect();
+        assert_eq!(pairs.len(), 5);
     }
 }
