@@ -439,6 +439,25 @@ fn required_report<T: serde::de::DeserializeOwned + Default>(
     }
 }
 
+/// The controller's report. A command controller need not write one (`HILO_REPORT`
+/// is an offer): then the figures only it knows are absent, and the run's figures are
+/// the plant's (round trip, torque classification, final state).
+fn controller_report(role: &Proc, sc: &Scenario, ending: &mut Ending) -> ControllerReport {
+    if !matches!(
+        sc.controller,
+        shared::scenario::ControllerConfig::Command(_)
+    ) {
+        return required_report(role, ending);
+    }
+    role.read_report().unwrap_or_else(|e| {
+        eprintln!(
+            "hilo: the command controller wrote no report ({e}): its figures (tracking, estimates, \
+             compute time unless its torques carry the stamps) are absent; the plant's are complete"
+        );
+        ControllerReport::absent()
+    })
+}
+
 /// What the roles wrote at exit.
 struct Reports {
     plant: PlantReport,
@@ -448,10 +467,10 @@ struct Reports {
 
 /// The figures come from the roles' reports: a run whose plant or controller report
 /// cannot be read has no figures, and must not pass its [expect] table on zeros.
-fn read_reports(roles: &Roles, ending: &mut Ending) -> Reports {
+fn read_reports(roles: &Roles, sc: &Scenario, ending: &mut Ending) -> Reports {
     Reports {
         plant: required_report(roles.plant(), ending),
-        ctrl: required_report(roles.controller(), ending),
+        ctrl: controller_report(roles.controller(), sc, ending),
         // A monitor that was quit or killed leaves no report: its counts are only missing.
         mon: roles
             .monitor()
@@ -493,7 +512,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     let mut ending = supervise_roles(&mut roles);
     // Whatever happened, leave the session clean for the next run.
     let _ = cleanup_dead_nodes(&cfg);
-    let reports = read_reports(&roles, &mut ending);
+    let reports = read_reports(&roles, &sc, &mut ending);
     if tui {
         for name in ["plant", "controller"] {
             if let Ok(text) = std::fs::read_to_string(dir.log_of(name)) {
@@ -694,6 +713,9 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 
 fn print_summary(s: &RunSummary) {
     let p = &s.plant;
     let row = |name: &str, h: &shared::histogram::Summary| {
+        if h.count == 0 {
+            return println!("  {name:<16} –  (not measured)");
+        }
         println!(
             "  {name:<16} p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}  (n={})",
             fmt_ns(h.p50),

@@ -6,6 +6,7 @@ mod clean;
 mod hil_test;
 mod launcher;
 mod model_cmd;
+mod param_cmd;
 mod replay;
 mod soak;
 
@@ -42,6 +43,8 @@ enum Command {
     Soak(soak::SoakArgs),
     /// Latency benchmark: same-run baselines, the loop matrix, Markdown + JSON + HdrHistogram logs.
     Bench(bench::BenchArgs),
+    /// A running session's tunable parameters: `hilo param list|set --session S [kp=120 …]`.
+    Param(param_cmd::ParamArgs),
     /// Robot model tools: `hilo model urdf --robot planar4|quanser4 --params P [--out F]`.
     Model(model_cmd::ModelArgs),
     /// One side of a `hilo bench` baseline (started by `hilo bench`).
@@ -99,6 +102,7 @@ fn main() {
         Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::Model(a)) => model_cmd::run(&a),
+        Some(Command::Param(a)) => param_cmd::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::Resim(a)) => replay::resim::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),

@@ -23,6 +23,7 @@ fn constants() -> Vec<(&'static str, f64)> {
         ("MONITOR_BUFFER", shared::session::MONITOR_BUFFER as f64),
         ("MAX_SUBSCRIBERS", shared::session::MAX_SUBSCRIBERS as f64),
         ("MAX_PUBLISHERS", shared::session::MAX_PUBLISHERS as f64),
+        ("MAX_TUNABLES", hilo_wire::params::MAX_TUNABLES as f64),
         ("RING_CAPACITY", plant::tap::RING_CAPACITY as f64),
         ("DRAIN_PERIOD", ns(plant::tap::DRAIN_PERIOD)),
         ("POLL_MIN", ns(monitor::live::POLL_MIN)),

@@ -153,7 +153,7 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
             align_of::<TorqueMsg>(),
         ),
         (
-            "hilo::Telemetry/v2",
+            "hilo::Telemetry/v3",
             size_of::<TelemetryMsg>(),
             align_of::<TelemetryMsg>(),
         ),
@@ -216,7 +216,7 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
     );
     same_offsets!(
         TelemetryMsg,
-        "hilo::Telemetry/v2",
+        "hilo::Telemetry/v3",
         [
             seq,
             t_sim,
@@ -231,7 +231,11 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
             task_err,
             q_des,
             joint_err,
-            theta_hat
+            theta_hat,
+            param_rev,
+            n_params,
+            param_seq,
+            params
         ]
     );
     same_offsets!(
@@ -397,6 +401,67 @@ fn pd_gravity_answers_every_lockstep_cycle_and_meets_the_scenario_while_plain_pd
         failed.iter().any(|f| f.contains("tracking.rms_joint_rad")),
         "plain PD must fail the tracking bound: {failed:?}"
     );
+}
+
+/// `hilo run` with a command controller that writes no report (pd_gravity.py with
+/// `HILO_REPORT` removed from its environment): the run does not fail for it, the
+/// figures only the controller knows are absent (null), and an `[expect]` table of the
+/// plant's figures passes.
+#[test]
+fn a_command_controller_without_a_report_is_judged_on_the_plants_figures() {
+    let Some(py) = python() else { return };
+    let dir = tmpdir("py-norep");
+    let text = std::fs::read_to_string(root().join("scenarios/python-pd.toml")).unwrap();
+    let script = root().join("examples/python/pd_gravity.py");
+    let line = r#"command = ["../examples/python/pd_gravity.py", "--omega", "10"]"#;
+    assert!(text.contains(line), "scenario's command line changed");
+    let cmd = format!(
+        r#"command = ["env", "-u", "HILO_REPORT", "{py}", "{}", "--omega", "10"]"#,
+        script.display()
+    );
+    let (head, _) = text.split_once("[expect]").unwrap();
+    let text = head.replace(line, &cmd).replace("duration_s = 5.0", "duration_s = 1.0")
+        + "[expect]\nchecks = [\"rejected_torques == 0\", \"cycles == rate_hz * duration_s\", \"round_trip_ns.p99 > 0\"]\n";
+    let scen = dir.join("norep.toml");
+    std::fs::write(&scen, text).unwrap();
+    let (s, sum) = (session("py-norep"), dir.join("summary.json"));
+    let out = run(
+        &[
+            "run",
+            scen.to_str().unwrap(),
+            "--session",
+            &s,
+            "--lockstep",
+            "--headless",
+            "--no-monitor",
+            "--summary",
+            sum.to_str().unwrap(),
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(out.status.success(), "{}", describe(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("wrote no report"),
+        "{}",
+        describe(&out)
+    );
+    let j = summary(&sum);
+    assert_eq!(j["cycles"], 1000, "{j}");
+    assert_eq!(j["rejected_torques"], 0, "{j}");
+    assert!(
+        j["tracking"]["rms_joint_rad"].is_null(),
+        "absent, not 0: {j}"
+    );
+    assert!(j["cpu"]["controller_pct"].is_null(), "{j}");
+    let passed: Vec<bool> = j["expectations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["pass"].as_bool().unwrap())
+        .collect();
+    assert_eq!(passed, [true, true, true], "{j}");
+    remove_session_files(&s);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Python that opens `hilo/<session>/state` with a mis-declared State structure.

@@ -18,6 +18,9 @@ pub struct Estimate<const NP: usize> {
     /// Θ̂(0) as configured: where `reset` puts the estimate back.
     initial: SVector<f64, NP>,
     gamma: SVector<f64, NP>,
+    /// Γ as configured; `gamma` is it times the tunable `gamma_scale`.
+    gamma_configured: SVector<f64, NP>,
+    gamma_scale: f64,
     /// Θ̂̇ of the last committed update (integrated at the next one).
     rate: SVector<f64, NP>,
     t_prev: Option<f64>,
@@ -31,10 +34,13 @@ impl<const NP: usize> Estimate<NP> {
             ThetaHat0::Fraction(f) => theta * *f,
             ThetaHat0::Values(v) => SVector::from_fn(|i, _| v.get(i).copied().unwrap_or(0.0)),
         };
+        let gamma = SVector::from_fn(|i, _| cfg.gamma.get(i).copied().unwrap_or(1.0));
         Estimate {
             theta_hat,
             initial: theta_hat,
-            gamma: SVector::from_fn(|i, _| cfg.gamma.get(i).copied().unwrap_or(1.0)),
+            gamma,
+            gamma_configured: gamma,
+            gamma_scale: 1.0,
             rate: SVector::zeros(),
             t_prev: None,
         }
@@ -61,6 +67,16 @@ impl<const NP: usize> Estimate<NP> {
             }
             v
         })
+    }
+
+    /// Γ = scale · Γ as configured (the tunable `gamma_scale`; Θ̂ is kept, only its
+    /// rate from the next cycle on changes).
+    pub fn set_gamma_scale(&mut self, scale: f64) {
+        self.gamma_scale = scale;
+        self.gamma = self.gamma_configured * scale;
+    }
+    pub fn gamma_scale(&self) -> f64 {
+        self.gamma_scale
     }
 
     /// Γ's largest entry (the Θ̃ bound implied by V uses it).

@@ -13,7 +13,9 @@ use shared::model::{RobotModel, Vec4};
 use shared::scenario::AdaptationConfig;
 
 use crate::adaptation::{all_finite, Estimate};
-use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
+use crate::law::{
+    finite, uniform, Command, ControlError, ControlLaw, LawInput, Tunable, GAMMA_SCALE,
+};
 use crate::trajectory::JointTrajectory;
 
 #[derive(Clone, Debug)]
@@ -112,4 +114,44 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw
     fn theta_hat_dot_norm(&self) -> f64 {
         self.rate_norm
     }
+
+    fn tunables(&self) -> &'static [Tunable] {
+        TUNABLES
+    }
+    fn param(&self, i: usize) -> f64 {
+        match i {
+            0 => uniform(&self.lambda.component_mul(&self.kd)),
+            1 => uniform(&self.kd),
+            _ => self.estimate.gamma_scale(),
+        }
+    }
+    /// The law keeps Λ = K_D⁻¹K_P: a new K_P changes Λ, a new K_D keeps K_P.
+    fn set_param(&mut self, i: usize, v: f64) {
+        match i {
+            0 => self.lambda = Vec4::repeat(v).component_div(&self.kd),
+            1 => {
+                let kp = self.lambda.component_mul(&self.kd);
+                self.kd = Vec4::repeat(v);
+                self.lambda = kp.component_div(&self.kd);
+            }
+            _ => self.estimate.set_gamma_scale(v),
+        }
+    }
 }
+
+/// K_P, K_D of eq. 8 (every joint; K_D > 0, Λ divides by it) and the Γ scale.
+const TUNABLES: &[Tunable] = &[
+    Tunable {
+        name: "kp",
+        unit: "N·m/rad",
+        min: 0.0,
+        max: 1e5,
+    },
+    Tunable {
+        name: "kd",
+        unit: "N·m·s/rad",
+        min: 1e-3,
+        max: 1e4,
+    },
+    GAMMA_SCALE,
+];

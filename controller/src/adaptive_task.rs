@@ -15,7 +15,9 @@ use shared::model::{RobotModel, Vec4};
 use shared::scenario::{AdaptationConfig, TaskTerm};
 
 use crate::adaptation::{all_finite, Estimate};
-use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
+use crate::law::{
+    finite, uniform, Command, ControlError, ControlLaw, LawInput, Tunable, GAMMA_SCALE, KS, LAMBDA,
+};
 use crate::redundancy::{joint_reference, pseudo_inverse, SubTaskLaw};
 use crate::task_trajectory::TaskTrajectory;
 
@@ -190,7 +192,53 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for AdaptiveTask<R, NP> {
     fn theta_hat_dot_norm(&self) -> f64 {
         self.rate_norm
     }
+
+    /// K, λ, k_x, the Γ scale, and the sub-task gain when there is a sub-task.
+    fn tunables(&self) -> &'static [Tunable] {
+        match self.subtask.gain() {
+            Some(_) => TUNABLES,
+            None => &TUNABLES[..4],
+        }
+    }
+    fn param(&self, i: usize) -> f64 {
+        match i {
+            0 => uniform(&self.ks),
+            1 => self.lambda,
+            2 => self.kx,
+            3 => self.estimate.gamma_scale(),
+            _ => self.subtask.gain().unwrap_or(f64::NAN),
+        }
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        match i {
+            0 => self.ks = Vec4::repeat(v),
+            1 => self.lambda = v,
+            2 => self.kx = v,
+            3 => self.estimate.set_gamma_scale(v),
+            _ => self.subtask.set_gain(v),
+        }
+    }
 }
+
+const TUNABLES: &[Tunable] = &[
+    KS,
+    LAMBDA,
+    // k_x of the task term `k_x Jᵀe`.
+    Tunable {
+        name: "kx",
+        unit: "N/m",
+        min: 0.0,
+        max: 1e5,
+    },
+    GAMMA_SCALE,
+    // k of Ψ (rad/s per unit of the sub-task's gradient).
+    Tunable {
+        name: "subtask_gain",
+        unit: "1",
+        min: 0.0,
+        max: 100.0,
+    },
+];
 
 #[cfg(test)]
 mod tests {

@@ -10,7 +10,7 @@
 use shared::model::{RobotModel, Vec4};
 use shared::scenario::FlPdForm;
 
-use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
+use crate::law::{finite, uniform, Command, ControlError, ControlLaw, LawInput, Tunable};
 use crate::trajectory::JointTrajectory;
 
 #[derive(Clone, Debug)]
@@ -67,7 +67,39 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw for FlP
             x_des: None,
         })
     }
+
+    fn tunables(&self) -> &'static [Tunable] {
+        TUNABLES
+    }
+    fn param(&self, i: usize) -> f64 {
+        match i {
+            0 => uniform(&self.kp),
+            _ => uniform(&self.kd),
+        }
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        match i {
+            0 => self.kp = Vec4::repeat(v),
+            _ => self.kd = Vec4::repeat(v),
+        }
+    }
 }
+
+/// K_P and K_D of the outer loop (`ë + K_D ė + K_P e = 0`), every joint.
+const TUNABLES: &[Tunable] = &[
+    Tunable {
+        name: "kp",
+        unit: "1/s²",
+        min: 0.0,
+        max: 1e5,
+    },
+    Tunable {
+        name: "kd",
+        unit: "1/s",
+        min: 0.0,
+        max: 1e3,
+    },
+];
 
 #[cfg(test)]
 mod tests {

@@ -17,7 +17,9 @@ use nalgebra::{SVector, Vector2};
 use shared::model::{RobotModel, Vec4};
 use shared::scenario::{ImpedanceForm, ReferenceModel};
 
-use crate::law::{finite, Command, ControlError, ControlLaw, LawInput};
+use crate::law::{
+    finite, uniform, Command, ControlError, ControlLaw, LawInput, Tunable, KS, LAMBDA,
+};
 use crate::redundancy::pseudo_inverse;
 
 /// Longest step the reference model integrates over at once.
@@ -174,7 +176,45 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
             x_des: Some([self.x_eq[0], self.x_eq[1], 0.0]),
         })
     }
+
+    /// K, λ₁ and the reference model's k and c (its mass stays: it divides).
+    fn tunables(&self) -> &'static [Tunable] {
+        TUNABLES
+    }
+    fn param(&self, i: usize) -> f64 {
+        match i {
+            0 => uniform(&self.ks),
+            1 => self.lambda1,
+            2 => self.stiffness,
+            _ => self.damping,
+        }
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        match i {
+            0 => self.ks = Vec4::repeat(v),
+            1 => self.lambda1 = v,
+            2 => self.stiffness = v,
+            _ => self.damping = v,
+        }
+    }
 }
+
+const TUNABLES: &[Tunable] = &[
+    KS,
+    LAMBDA,
+    Tunable {
+        name: "stiffness",
+        unit: "N/m",
+        min: 0.0,
+        max: 1e5,
+    },
+    Tunable {
+        name: "damping",
+        unit: "N·s/m",
+        min: 0.0,
+        max: 1e4,
+    },
+];
 
 #[cfg(test)]
 mod tests {

@@ -74,6 +74,55 @@ pub struct Command {
     pub x_des: Option<[f64; 3]>,
 }
 
+/// One tunable parameter as a law declares it (`hilo param list` shows it). Its
+/// default is the value the law was configured with (scenario or command line),
+/// read once before the loop starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tunable {
+    /// As `hilo param set` names it (`kp`); at most 23 bytes.
+    pub name: &'static str,
+    /// SI unit, `1` for a pure number; at most 15 bytes.
+    pub unit: &'static str,
+    /// Accepted values, inclusive: a change outside is refused.
+    pub min: f64,
+    pub max: f64,
+}
+
+/// `gamma_scale`, shared by the adaptive laws: Γ = scale · Γ(scenario).
+pub const GAMMA_SCALE: Tunable = Tunable {
+    name: "gamma_scale",
+    unit: "1",
+    min: 0.0,
+    max: 100.0,
+};
+
+/// `ks`: the s-loop damping K of the task-space laws (`−K s`), every joint.
+pub const KS: Tunable = Tunable {
+    name: "ks",
+    unit: "N·m·s/rad",
+    min: 0.0,
+    max: 1e4,
+};
+
+/// `lambda`: the task-space laws' λ (error decay rate, 1/s).
+pub const LAMBDA: Tunable = Tunable {
+    name: "lambda",
+    unit: "1/s",
+    min: 0.0,
+    max: 1e3,
+};
+
+/// A gain given per joint, as one tunable value: the common value if every joint has
+/// it, NaN ("per joint", shown as such) otherwise. Setting it sets every joint.
+#[inline]
+pub fn uniform(v: &Vec4) -> f64 {
+    if v.iter().all(|x| *x == v[0]) {
+        v[0]
+    } else {
+        f64::NAN
+    }
+}
+
 /// A control law, after ros2_control's controller lifecycle: configured (and all
 /// memory allocated) before the loop starts; `start` on every new plant run (what
 /// ros2_control calls `on_activate`); then `update` once per cycle. `start` and
@@ -111,4 +160,18 @@ pub trait ControlLaw {
     fn gamma_max(&self) -> f64 {
         0.0
     }
+    /// The parameters `hilo param set` may change while the loop runs, in a fixed
+    /// order (indices below refer to it). None by default.
+    fn tunables(&self) -> &'static [Tunable] {
+        &[]
+    }
+    /// The current value of tunable `i`.
+    fn param(&self, _i: usize) -> f64 {
+        f64::NAN
+    }
+    /// Set tunable `i` to `v`. Called between two cycles only (never inside
+    /// `update`), with `i` in range and `v` finite and within the declared range;
+    /// bounded and allocation-free like `update`. The value holds across plant runs
+    /// (`start` does not reset it).
+    fn set_param(&mut self, _i: usize, _v: f64) {}
 }

@@ -23,6 +23,7 @@ use shared::wait::SpinBudget;
 use crate::build::{with_law, BuildOptions, LawVisitor};
 use crate::law::{Command, ControlError, ControlLaw, LawInput};
 use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
+use crate::tuning::Tuning;
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -268,8 +269,15 @@ enum Next {
 
 /// Wait for the newest state sample, copied into `rx` (`last_rx`: when the last one
 /// came, 0 = never). `rx` is the caller's: no 464-byte message is built or moved per
-/// cycle on the way to the law.
-fn next_state(ports: &mut Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) -> Result<Next> {
+/// cycle on the way to the law. `idle` runs now and then while no state comes (every
+/// 10 ms blocked, every 1024 spins): `hilo param` requests are served then too.
+fn next_state(
+    ports: &mut Ports,
+    sess: &Session,
+    last_rx: u64,
+    rx: &mut StateMsg,
+    idle: &mut dyn FnMut(),
+) -> Result<Next> {
     let mut spins: u32 = 0;
     let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
     // Hybrid: when to wake (paced), and until when to spin before blocking.
@@ -332,6 +340,7 @@ fn next_state(ports: &mut Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg
             }
         };
         if check_now {
+            idle();
             if signals::stop_requested() {
                 return Ok(Next::Stop);
             }
@@ -386,7 +395,8 @@ where
         law.name(),
         model.name()
     );
-    let mut c = Controller::new(model, law, sc, sess, ports);
+    let tuning = Tuning::new(&sess, &law)?;
+    let mut c = Controller::new(model, law, sc, sess, ports, tuning);
     let cpu = shared::cpu::CpuMeter::start();
     let outcome = c.serve(args);
     let mut report = c.report();
@@ -412,6 +422,8 @@ struct Controller<R, L, const TD: usize, const NP: usize> {
     /// Control period, s (the law's `update` argument).
     period: f64,
     tel: TelemetryMsg,
+    /// The tunable parameters' server (`hilo param`).
+    tuning: Tuning,
     stats_msg: StatsMsg,
     cycles: u64,
     update_errors: u64,
@@ -423,11 +435,12 @@ where
     R: RobotModel<TD, NP>,
     L: ControlLaw,
 {
-    fn new(model: R, law: L, sc: &Scenario, sess: Session, ports: Ports) -> Self {
+    fn new(model: R, law: L, sc: &Scenario, sess: Session, ports: Ports, tuning: Tuning) -> Self {
         let mut tel = TelemetryMsg::zeroed();
         tel.task_dim = TD as u32;
         let theta_true: Vec<f64> = model.theta().iter().copied().collect();
         Controller {
+            tuning,
             model,
             law,
             sess,
@@ -453,7 +466,9 @@ where
         let mut last_rx: u64 = 0;
         let mut s = StateMsg::zeroed();
         loop {
-            match next_state(&mut self.ports, &self.sess, last_rx, &mut s)? {
+            let (law, tuning, cycles) = (&mut self.law, &mut self.tuning, self.cycles);
+            let mut idle = || tuning.poll(law, cycles);
+            match next_state(&mut self.ports, &self.sess, last_rx, &mut s, &mut idle)? {
                 Next::State => {}
                 Next::Stop => return Ok(()),
                 Next::PlantGone => {
@@ -554,11 +569,14 @@ where
         self.cycle.sent(&msg);
         self.cycles += 1;
         self.compute.record(c1 - c0);
+        self.tuning.computed(&self.law, s.seq, self.cycles);
         if let Some(cmd) = &cmd {
             // Telemetry after the torque is out: never delays the plant.
             self.publish_telemetry(cmd, &input, s.seq, c1 - c0);
         }
         self.send_stats_now_and_then(c1);
+        // Between two cycles: this one's torque is out, the next state not yet in.
+        self.tuning.poll(&mut self.law, self.cycles);
         Ok(())
     }
 
@@ -572,6 +590,7 @@ where
             seq,
             compute_ns,
         );
+        self.tuning.fill_telemetry(&self.law, &mut self.tel);
         self.lyapunov.push(
             self.law.lyapunov(&self.theta_true),
             self.law.theta_hat(),

@@ -135,6 +135,22 @@ impl SubTaskLaw {
         }
     }
 
+    /// The sub-task gain (None for Ψ = 0, which has none).
+    pub fn gain(&self) -> Option<f64> {
+        match self {
+            SubTaskLaw::None => None,
+            SubTaskLaw::Linear { gain, .. } | SubTaskLaw::Manipulability { gain } => Some(*gain),
+        }
+    }
+
+    /// Change the gain (nothing to change for Ψ = 0).
+    pub fn set_gain(&mut self, v: f64) {
+        match self {
+            SubTaskLaw::None => {}
+            SubTaskLaw::Linear { gain, .. } | SubTaskLaw::Manipulability { gain } => *gain = v,
+        }
+    }
+
     /// `(Ψ, Ψ̇)` at (q, q̇) with this J, J̇.
     #[inline]
     pub fn eval(&self, q: &Vec4, qd: &Vec4, j: &Jac, jd: &Jac) -> (Vec4, Vec4) {

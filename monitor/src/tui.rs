@@ -322,11 +322,29 @@ fn tracking_line(m: &Model) -> Line<'static> {
     let task: f64 = t.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
     let joint: f64 = t.joint_err().iter().map(|e| e * e).sum::<f64>().sqrt();
     Line::raw(format!(
-        "tracking: ‖q_d−q‖ {} rad  ‖x_d−x‖ {task:.2e} m  w {:.3}  ‖Θ̂̇‖ {:.2e}",
+        "tracking: ‖q_d−q‖ {} rad  ‖x_d−x‖ {task:.2e} m  w {:.3}  ‖Θ̂̇‖ {:.2e}{}",
         dash_if_absent(joint, 2),
         t.manipulability,
-        t.theta_hat_dot_norm
+        t.theta_hat_dot_norm,
+        param_text(t)
     ))
+}
+
+/// The last `hilo param set` and the values in use (declaration order; `hilo param
+/// list` names them), or nothing for a law without tunables.
+pub fn param_text(t: &hilo_wire::messages::TelemetryMsg) -> String {
+    if t.n_params == 0 {
+        return String::new();
+    }
+    let vals: Vec<String> = t.params().iter().map(|v| format!("{v}")).collect();
+    match t.param_rev {
+        0 => format!("  params [{}]", vals.join(", ")),
+        rev => format!(
+            "  params change #{rev} at cycle {}: [{}]",
+            t.param_seq,
+            vals.join(", ")
+        ),
+    }
 }
 
 /// `v` in scientific notation, or "–" when absent: NaN in the telemetry's `q_des` /
@@ -496,6 +514,20 @@ mod tests {
         m.on_telemetry(&t, 0);
         m.last_tel_rx = 0; // the controller has not been heard from
         m
+    }
+
+    #[test]
+    fn a_parameter_change_shows_with_its_cycle() {
+        let mut t = TelemetryMsg::zeroed();
+        assert_eq!(param_text(&t), "", "a law without tunables shows nothing");
+        t.set_params(&[100.0, 20.0]);
+        assert_eq!(param_text(&t), "  params [100, 20]");
+        (t.param_rev, t.param_seq) = (2, 1234);
+        t.set_params(&[120.0, 20.0]);
+        assert_eq!(
+            param_text(&t),
+            "  params change #2 at cycle 1234: [120, 20]"
+        );
     }
 
     #[test]

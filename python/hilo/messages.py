@@ -12,6 +12,8 @@ import ctypes
 
 MAX_JOINTS = 16
 MAX_PARAMS = 10 * MAX_JOINTS
+# Most tunable parameters a law declares (wire/src/params.rs MAX_TUNABLES).
+MAX_TUNABLES = 16
 
 FALLBACK = 1 << 0
 SAFE_MODE = 1 << 1
@@ -85,11 +87,15 @@ class TelemetryMsg(ctypes.Structure):
         ("q_des", _J),
         ("joint_err", _J),
         ("theta_hat", _f64 * MAX_PARAMS),
+        ("param_rev", _u32),
+        ("n_params", _u32),
+        ("param_seq", _u64),
+        ("params", _f64 * MAX_TUNABLES),
     ]
 
     @staticmethod
     def type_name():
-        return "hilo::Telemetry/v2"
+        return "hilo::Telemetry/v3"
 
 
 class PlantInfoMsg(ctypes.Structure):
@@ -134,12 +140,13 @@ LAYOUT = {
         ("t_compute_end_ns", 40, 8), ("controller_id", 48, 8), ("n_joints", 56, 4),
         ("_reserved", 60, 4), ("tau", 64, 128),
     ]),
-    "hilo::Telemetry/v2": (1664, 8, [
+    "hilo::Telemetry/v3": (1808, 8, [
         ("seq", 0, 8), ("t_sim", 8, 8), ("n_theta", 16, 4), ("task_dim", 20, 4),
         ("n_joints", 24, 4), ("_reserved", 28, 4), ("theta_hat_dot_norm", 32, 8),
         ("manipulability", 40, 8), ("compute_ns", 48, 8), ("x", 56, 24),
         ("x_des", 80, 24), ("task_err", 104, 24), ("q_des", 128, 128),
-        ("joint_err", 256, 128), ("theta_hat", 384, 1280),
+        ("joint_err", 256, 128), ("theta_hat", 384, 1280), ("param_rev", 1664, 4),
+        ("n_params", 1668, 4), ("param_seq", 1672, 8), ("params", 1680, 128),
     ]),
     "hilo::PlantInfo/v2": (1424, 8, [
         ("run_id", 0, 8), ("start_ns", 8, 8), ("robot", 16, 16), ("scenario", 32, 64),

@@ -41,6 +41,9 @@ pub struct PlantReport {
     pub final_qd: [f64; 4],
     pub round_trip_ns: Summary,
     pub transport_out_ns: Summary,
+    /// `null` when nothing measured it (count 0): a command controller that writes no
+    /// report and leaves its torques' compute stamps at 0.
+    #[serde(with = "absent_if_empty")]
     pub compute_ns: Summary,
     pub transport_back_ns: Summary,
     pub wake_latency_ns: Summary,
@@ -68,9 +71,11 @@ pub struct Tracking {
     /// max |q_d,i − q_i| over the window, rad (NaN/`null` as above).
     #[serde(deserialize_with = "nan_as_null::scalar")]
     pub max_joint_rad: f64,
-    /// √(mean ‖x_d − x‖²) over the window, m.
+    /// √(mean ‖x_d − x‖²) over the window, m (NaN/`null`: no controller report).
+    #[serde(deserialize_with = "nan_as_null::scalar")]
     pub rms_task_m: f64,
-    /// ‖x_d − x‖ at the last cycle, m.
+    /// ‖x_d − x‖ at the last cycle, m (NaN/`null` as above).
+    #[serde(deserialize_with = "nan_as_null::scalar")]
     pub final_task_m: f64,
     /// Length of the window the figures cover, s.
     pub window_s: f64,
@@ -111,7 +116,8 @@ pub struct Estimates {
 /// Manipulability `w = √det(J Jᵀ)` over a run (seed 001 eq. 5).
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Manipulability {
-    /// Mean w over this run's cycles.
+    /// Mean w over this run's cycles (NaN/`null`: no controller report).
+    #[serde(deserialize_with = "nan_as_null::scalar")]
     pub mean: f64,
     /// Manipulability experiment only: mean w with the sub-task Ψ, and with Ψ = 0.
     pub mean_with_subtask: Option<f64>,
@@ -149,6 +155,40 @@ pub struct ControllerReport {
     pub cpu_pct: f64,
 }
 
+impl ControllerReport {
+    /// What the summary takes when a command controller wrote no report: every figure
+    /// only the controller knows is absent (NaN, `null` in JSON, "–" when printed), so
+    /// an `[expect]` check on one fails as "not a number" instead of passing on 0.
+    pub fn absent() -> ControllerReport {
+        ControllerReport {
+            controller: "command".into(),
+            tracking: Tracking {
+                rms_joint_rad: f64::NAN,
+                max_joint_rad: f64::NAN,
+                rms_task_m: f64::NAN,
+                final_task_m: f64::NAN,
+                window_s: f64::NAN,
+            },
+            manipulability_mean: f64::NAN,
+            cpu_pct: f64::NAN,
+            ..Default::default()
+        }
+    }
+}
+
+/// A histogram summary that measured nothing is absent: `null`, read back as empty.
+pub mod absent_if_empty {
+    use crate::histogram::Summary;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(s: &Summary, ser: S) -> Result<S::Ok, S::Error> {
+        (s.count > 0).then_some(s).serialize(ser)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Summary, D::Error> {
+        Ok(Option::<Summary>::deserialize(d)?.unwrap_or_default())
+    }
+}
+
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct MonitorReport {
     pub states_received: u64,
@@ -165,6 +205,8 @@ pub struct MonitorReport {
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct CpuCost {
     pub plant_pct: f64,
+    /// NaN/`null`: the controller wrote no report.
+    #[serde(deserialize_with = "nan_as_null::scalar")]
     pub controller_pct: f64,
     pub monitor_pct: f64,
 }
@@ -219,6 +261,9 @@ impl PlantReport {
         self.interrupted = interrupted;
         if controller_compute_ns.count > 0 {
             self.compute_ns = controller_compute_ns;
+        } else if self.compute_ns.max == 0 {
+            // Torques without compute stamps (c0 = c1 = 0) measured nothing: absent.
+            self.compute_ns = Summary::default();
         }
         self
     }

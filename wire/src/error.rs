@@ -97,6 +97,11 @@ pub enum WireError {
         expected: usize,
         got: usize,
     },
+    /// The parameter service failed to open, or a port on it (reason: iceoryx2's).
+    #[error("service `{service}`: {reason}")]
+    Params { service: String, reason: String },
+    #[error("session `{session}`: no controller serves parameters (none is running, or it does not support tuning, as a Python controller does not)")]
+    NoController { session: String },
     #[error("service `{service}`: {source}")]
     Message {
         service: &'static str,

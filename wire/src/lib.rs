@@ -23,6 +23,7 @@ pub mod clock;
 pub mod cycle;
 pub mod error;
 pub mod messages;
+pub mod params;
 pub mod record;
 pub mod session;
 

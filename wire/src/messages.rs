@@ -12,6 +12,8 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::params::MAX_TUNABLES;
+
 /// Most joints a message carries.
 pub const MAX_JOINTS: usize = 16;
 /// Capacity for Θ̂ and Θ on the wire: 10 inertial parameters per link.
@@ -123,7 +125,7 @@ pub struct TorqueMsg {
 
 /// Controller → monitor: estimates and errors of one cycle.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("hilo::Telemetry/v2")]
+#[type_name("hilo::Telemetry/v3")]
 #[repr(C)]
 pub struct TelemetryMsg {
     pub seq: u64,
@@ -147,6 +149,15 @@ pub struct TelemetryMsg {
     pub q_des: [f64; MAX_JOINTS],
     pub joint_err: [f64; MAX_JOINTS],
     pub theta_hat: [f64; MAX_PARAMS],
+    /// Parameter changes (`hilo param set`) applied so far by this controller process;
+    /// 0: none yet.
+    pub param_rev: u32,
+    /// Entries of `params` in use: the law's tunable parameters in declaration order.
+    pub n_params: u32,
+    /// The first cycle computed with change `param_rev` (0 while `param_rev` is 0).
+    pub param_seq: u64,
+    /// The tunable parameters' values this cycle was computed with.
+    pub params: [f64; MAX_TUNABLES],
 }
 
 /// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~5 k
@@ -163,7 +174,7 @@ pub const MONITOR_BATCH: usize = 64;
 /// torques are those the plant received, minus identical re-answers to a re-sent
 /// state; telemetry is every sample the controller published.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("hilo::MonitorBatch/v2")]
+#[type_name("hilo::MonitorBatch/v3")]
 #[repr(C)]
 pub struct MonitorBatch {
     pub n_state: u32,
@@ -386,6 +397,14 @@ impl ValidPart for TelemetryMsg {
                 addr_of_mut!((*dst).theta_hat).cast::<f64>(),
                 n_theta,
             );
+            addr_of_mut!((*dst).param_rev).write(src.param_rev);
+            addr_of_mut!((*dst).n_params).write(src.n_params);
+            addr_of_mut!((*dst).param_seq).write(src.param_seq);
+            std::ptr::copy_nonoverlapping(
+                src.params.as_ptr(),
+                addr_of_mut!((*dst).params).cast::<f64>(),
+                src.params().len(),
+            );
         }
     }
 }
@@ -527,10 +546,23 @@ impl TelemetryMsg {
             q_des: [0.0; MAX_JOINTS],
             joint_err: [0.0; MAX_JOINTS],
             theta_hat: [0.0; MAX_PARAMS],
+            param_rev: 0,
+            n_params: 0,
+            param_seq: 0,
+            params: [0.0; MAX_TUNABLES],
         }
     }
     pub fn n(&self) -> usize {
         (self.n_joints as usize).min(MAX_JOINTS)
+    }
+    /// The tunable parameters' values (declaration order).
+    pub fn params(&self) -> &[f64] {
+        &self.params[..(self.n_params as usize).min(MAX_TUNABLES)]
+    }
+    /// Set the tunables' values and their count (truncated at [`MAX_TUNABLES`]).
+    pub fn set_params(&mut self, v: &[f64]) {
+        self.n_params = v.len().min(MAX_TUNABLES) as u32;
+        put(&mut self.params, v);
     }
     pub fn q_des(&self) -> &[f64] {
         head(&self.q_des, self.n_joints)
@@ -617,10 +649,10 @@ mod tests {
         unsafe {
             assert_eq!(StateMsg::type_name(), "hilo::State/v3");
             assert_eq!(TorqueMsg::type_name(), "hilo::Torque/v2");
-            assert_eq!(TelemetryMsg::type_name(), "hilo::Telemetry/v2");
+            assert_eq!(TelemetryMsg::type_name(), "hilo::Telemetry/v3");
             assert_eq!(PlantInfoMsg::type_name(), "hilo::PlantInfo/v2");
             assert_eq!(StatsMsg::type_name(), "hilo::Stats/v1");
-            assert_eq!(MonitorBatch::type_name(), "hilo::MonitorBatch/v2");
+            assert_eq!(MonitorBatch::type_name(), "hilo::MonitorBatch/v3");
         }
     }
 
@@ -630,14 +662,17 @@ mod tests {
         assert_eq!((MAX_JOINTS, MAX_PARAMS), (16, 160));
         assert_eq!(std::mem::size_of::<StateMsg>(), 80 + 3 * 128);
         assert_eq!(std::mem::size_of::<TorqueMsg>(), 64 + 128);
-        assert_eq!(std::mem::size_of::<TelemetryMsg>(), 128 + 2 * 128 + 1280);
+        assert_eq!(
+            std::mem::size_of::<TelemetryMsg>(),
+            128 + 2 * 128 + 1280 + 16 + 128
+        );
         assert_eq!(std::mem::size_of::<PlantInfoMsg>(), 144 + 1280);
         assert_eq!(std::mem::size_of::<StatsMsg>(), 48 + 6 * 56);
         assert_eq!(
             std::mem::size_of::<MonitorBatch>(),
-            16 + MONITOR_BATCH * (464 + 192 + 1664)
+            16 + MONITOR_BATCH * (464 + 192 + 1808)
         );
-        assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v2 holds 64 cycles");
+        assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v3 holds 64 cycles");
     }
 
     #[test]

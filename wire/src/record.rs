@@ -108,6 +108,16 @@ pub struct TelemetryRec {
     #[serde(deserialize_with = "nan_or")]
     pub manipulability: f64,
     pub compute_ns: u64,
+    /// Parameter changes applied so far (0: none); `default`: recordings made before
+    /// tunable parameters existed still load.
+    #[serde(default)]
+    pub param_rev: u32,
+    /// The first cycle computed with change `param_rev`; null while there is none.
+    #[serde(default)]
+    pub param_seq: Option<u64>,
+    /// The tunable parameters' values this cycle used (the law's declaration order).
+    #[serde(default, deserialize_with = "nan_vec")]
+    pub params: Vec<f64>,
 }
 
 impl From<&TelemetryMsg> for TelemetryRec {
@@ -125,6 +135,9 @@ impl From<&TelemetryMsg> for TelemetryRec {
             task_err: t.task_err.to_vec(),
             manipulability: t.manipulability,
             compute_ns: t.compute_ns,
+            param_rev: t.param_rev,
+            param_seq: (t.param_rev > 0).then_some(t.param_seq),
+            params: t.params().to_vec(),
         }
     }
 }

@@ -5,12 +5,14 @@
 use std::time::Duration;
 
 use iceoryx2::node::NodeState;
+use iceoryx2::port::client::Client;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
@@ -20,6 +22,7 @@ use crate::error::{WireError, WireResult as Result};
 use crate::messages::{
     MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, ValidPart,
 };
+use crate::params::{ParamRequest, ParamResponse};
 
 pub type Svc = ipc::Service;
 pub type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
@@ -28,6 +31,14 @@ pub type Sub<T> = Subscriber<Svc, T, ()>;
 pub type EventSvc = event::PortFactory<Svc>;
 pub type Notif = Notifier<Svc>;
 pub type Listen = Listener<Svc>;
+pub type ParamSvc = request_response::PortFactory<Svc, ParamRequest, (), ParamResponse, ()>;
+pub type ParamServer = Server<Svc, ParamRequest, (), ParamResponse, ()>;
+pub type ParamClient = Client<Svc, ParamRequest, (), ParamResponse, ()>;
+/// What a controller holds between receiving a parameter request and answering it.
+pub type ParamActive =
+    iceoryx2::active_request::ActiveRequest<Svc, ParamRequest, (), ParamResponse, ()>;
+/// `hilo param` clients a session admits at once.
+pub const MAX_PARAM_CLIENTS: usize = 8;
 
 /// Queue depth a monitor may ask for on every pub-sub service. The loop never waits
 /// for it: queues overflow safely (oldest sample dropped), gaps show in the seq.
@@ -310,6 +321,40 @@ impl Session {
     }
     pub fn stats(&self) -> Result<PubSub<StatsMsg>> {
         self.pubsub("stats", 0)
+    }
+    /// The controller's tunable parameters (`hilo/<session>/params`, request-response):
+    /// the controller serves it (`create`: true opens or creates it), `hilo param`
+    /// only opens it, so a session without a controller says so at once.
+    pub fn params(&self, create: bool) -> Result<ParamSvc> {
+        let name = service_name(&self.name, "params");
+        let svc_name = self.svc_name(&name)?;
+        let b = self
+            .node
+            .service_builder(&svc_name)
+            .request_response::<ParamRequest, ParamResponse>()
+            .max_servers(MAX_PUBLISHERS)
+            .max_clients(MAX_PARAM_CLIENTS)
+            .max_nodes(MAX_NODES)
+            .max_active_requests_per_client(2)
+            .max_response_buffer_size(2)
+            .enable_safe_overflow_for_requests(true)
+            .enable_safe_overflow_for_responses(true);
+        let fail = |reason: String| WireError::Params {
+            service: name.clone(),
+            reason,
+        };
+        if create {
+            b.open_or_create().map_err(|e| fail(format!("{e:?}")))
+        } else {
+            b.open().map_err(|e| match e {
+                iceoryx2::service::builder::request_response::RequestResponseOpenError::DoesNotExist => {
+                    WireError::NoController {
+                        session: self.name.clone(),
+                    }
+                }
+                e => fail(format!("{e:?}")),
+            })
+        }
     }
     /// Plant → controller wake-ups (used with `--wait event`).
     pub fn state_event(&self) -> Result<EventSvc> {

@@ -1,9 +1,10 @@
 //! A controller of one's own: PD + gravity compensation for planar4,
 //! τ = K_P (q_d − q) + K_D (q̇_d − q̇) + g(q), built on hilo's Rust SDK
 //! (`controller::serve`), so it has `hilo controller`'s command line, handshake,
-//! timing stamps, telemetry, report and restart behaviour. Its own flags: `--kp`, `--kd`.
+//! timing stamps, telemetry, report and restart behaviour. Its own flags: `--kp`, `--kd`,
+//! which are also its tunable parameters (`hilo param set --session S kp=900`).
 
-use controller::law::{finite, Command, ControlError, ControlLaw, LawInput};
+use controller::law::{finite, Command, ControlError, ControlLaw, LawInput, Tunable};
 use controller::trajectory::JointTrajectory;
 use shared::model::{Planar4, RobotModel, Vec4};
 use shared::params::RobotParams;
@@ -41,6 +42,31 @@ impl ControlLaw for PdGravity {
             q_des: Some(r.q),
             x_des: None,
         })
+    }
+    /// What `hilo param` may change between two cycles (checked against the ranges
+    /// before `set_param` is called).
+    fn tunables(&self) -> &'static [Tunable] {
+        const T: &[Tunable] = &[
+            Tunable {
+                name: "kp",
+                unit: "N·m/rad",
+                min: 0.0,
+                max: 1e5,
+            },
+            Tunable {
+                name: "kd",
+                unit: "N·m·s/rad",
+                min: 0.0,
+                max: 1e4,
+            },
+        ];
+        T
+    }
+    fn param(&self, i: usize) -> f64 {
+        [self.kp, self.kd][i]
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        *[&mut self.kp, &mut self.kd][i] = v;
     }
 }
 
