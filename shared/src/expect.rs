@@ -175,7 +175,10 @@ pub fn known_paths() -> BTreeSet<String> {
         }
     }
     let mut out = BTreeSet::new();
-    let v = serde_json::to_value(RunSummary::default()).expect("summary serialises");
+    let mut summary = RunSummary::default();
+    // A histogram that measured nothing is `null`: give it one sample so its paths show.
+    summary.plant.compute_ns.count = 1;
+    let v = serde_json::to_value(summary).expect("summary serialises");
     walk("", &v, &mut out);
     out
 }
