@@ -1,5 +1,7 @@
 //! Every law's `start()` and `update()` allocate nothing, and answers non-finite input with an
-//! error (never a panic), leaving its state as it was.
+//! error (never a panic), leaving its state as it was. A parameter change between two
+//! cycles (`hilo param set`: validate, apply, answer, and a refusal) allocates nothing
+//! either.
 
 mod common;
 
@@ -8,6 +10,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use controller::build::{with_law, BuildOptions, LawVisitor};
 use controller::law::{Command, ControlError, ControlLaw, LawInput};
+use controller::params::ParamTable;
+use hilo_wire::params::{ParamRequest, ParamResponse};
 use shared::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
 
@@ -78,6 +82,20 @@ impl LawVisitor for CountAllocs {
         L: ControlLaw,
     {
         let inputs: Vec<LawInput> = (0..2000).map(|k| input(&self.sc, k)).collect();
+        // A change of the first tunable by 1 %, and a refused one, prepared outside.
+        let mut table = ParamTable::new(&law);
+        let decl = law.tunables();
+        assert!(!decl.is_empty(), "{}: declares no tunables", law.name());
+        let v0 = law.param(0);
+        let new = if v0.is_finite() {
+            v0 * 1.01
+        } else {
+            decl[0].min
+        };
+        let new = new.clamp(decl[0].min, decl[0].max);
+        let good = ParamRequest::set(&[(decl[0].name, new)]).unwrap();
+        let bad = ParamRequest::set(&[("no-such", 1.0)]).unwrap();
+        let mut resp = ParamResponse::zeroed();
         let mut sink = 0.0;
         COUNT_HERE.with(|c| c.set(true));
         let before = ALLOCS.load(Ordering::Relaxed);
@@ -88,6 +106,13 @@ impl LawVisitor for CountAllocs {
             if k == 1000 {
                 law.start(x);
             }
+            if k == 500 {
+                let c = table.validate(&good).expect("a value within range");
+                table.apply(&mut law, &c);
+                table.took_effect(k as u64);
+                let e = table.validate(&bad).unwrap_err();
+                table.fill(&law, Some(&e), &mut resp);
+            }
             if let Ok(cmd) = law.update(x, 1e-3) {
                 sink += cmd.tau[0];
             }
@@ -96,6 +121,15 @@ impl LawVisitor for CountAllocs {
         let n = ALLOCS.load(Ordering::Relaxed) - before;
         COUNT_HERE.with(|c| c.set(false));
         assert!(sink.is_finite());
+        // Within rounding: adaptive-joint keeps Λ = K_D⁻¹K_P, not K_P itself.
+        let near = |v: f64| (v - new).abs() <= 1e-12 * new.abs().max(1.0);
+        let name = decl[0].name;
+        assert!(near(law.param(0)), "{}: {name} applied", law.name());
+        assert!(
+            near(resp.current[0]),
+            "{}: the answer shows {name}",
+            law.name()
+        );
         n
     }
 }
@@ -114,7 +148,7 @@ fn no_update_allocates() {
             .unwrap();
             assert_eq!(
                 n, 0,
-                "{name}: start()/update() allocated {n} times in 2 + 2000 calls"
+                "{name}: start()/update() or a parameter change allocated {n} times in 2 + 2000 calls"
             );
         }
     }
