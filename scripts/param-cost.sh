@@ -27,7 +27,7 @@ for _ in $(seq 1 "$pairs"); do
 done
 wait $run || { cat "$out/run.log"; exit 1; }
 echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
-"$bin" monitor export "$out/run.mcap" --csv "$out/csv" >/dev/null
+"$bin" monitor export "$out/run.mcap" --csv "$out/csv" >/dev/null 2>&1
 python3 - "$out/csv" <<'PY'
 import csv, sys
 d = sys.argv[1]
@@ -38,7 +38,7 @@ for r in csv.DictReader(open(f"{d}/state.csv")):
         rtt[k - 1] = v
 rev = {int(r["seq"]): int(r["param_rev"]) for r in csv.DictReader(open(f"{d}/telemetry.csv"))}
 # A cycle is in a "changes" window if a change took effect within 20 ms either side
-# of it; "none" if none did within 500 ms (the edges of the windows are left out).
+# of it; "none" if none did within 100 ms (the edges of the windows are left out).
 seqs = sorted(rev)
 changed = [k for k in seqs if k - 1 in rev and rev[k] > rev[k - 1]]
 import bisect
@@ -54,7 +54,7 @@ for k, v in rtt.items():
     n = nearest(k)
     if n <= 20:
         groups["changes"].append(v)
-    elif n >= 500:
+    elif n >= 100:
         groups["none"].append(v)
 def q(a, p):
     a = sorted(a)
