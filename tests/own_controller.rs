@@ -109,7 +109,18 @@ fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
     let sc = scenario_with(&bin, "", "ownkill");
     let sc_s = sc.to_str().unwrap();
     let s = session("ownkill");
-    let mut plant = role(&["plant", sc_s, "--session", &s, "--duration", "120"]);
+    // The plant's log to a file, not a pipe nobody reads: under load it logs every
+    // fallback, and a full pipe would block it (the loop then stalls and this test
+    // times out waiting for answered states).
+    let log = sc.with_file_name("plant.log");
+    let mut plant = Command::new(hilo())
+        .args(["plant", sc_s, "--session", &s, "--duration", "120"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::from(std::fs::File::create(&log).unwrap()))
+        .process_group(0)
+        .spawn()
+        .expect("start the plant");
     let start_ctl = || {
         Command::new(&bin)
             .args(["--session", &s, "--wait-for-plant", sc_s])
