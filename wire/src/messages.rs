@@ -12,6 +12,8 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::params::MAX_TUNABLES;
+
 /// Most joints a message carries.
 pub const MAX_JOINTS: usize = 16;
 /// Capacity for Θ̂ and Θ on the wire: 10 inertial parameters per link.
@@ -151,6 +153,15 @@ pub struct TelemetryMsg {
     /// eq. 10 state, the trajectory its tip follows, where `x_des` is the target
     /// X_eq). NaN in every entry: the law has no reference model.
     pub x_m: [f64; 3],
+    /// Parameter changes (`hilo param set`) applied so far by this controller process;
+    /// 0: none yet.
+    pub param_rev: u32,
+    /// Entries of `params` in use: the law's tunable parameters in declaration order.
+    pub n_params: u32,
+    /// The first cycle computed with change `param_rev` (0 while `param_rev` is 0).
+    pub param_seq: u64,
+    /// The tunable parameters' values this cycle was computed with.
+    pub params: [f64; MAX_TUNABLES],
 }
 
 /// Cycles per [`MonitorBatch`]: at 300 k cycles/s (lockstep, spinning) that is ~5 k
@@ -391,6 +402,14 @@ impl ValidPart for TelemetryMsg {
                 n_theta,
             );
             addr_of_mut!((*dst).x_m).write(src.x_m);
+            addr_of_mut!((*dst).param_rev).write(src.param_rev);
+            addr_of_mut!((*dst).n_params).write(src.n_params);
+            addr_of_mut!((*dst).param_seq).write(src.param_seq);
+            std::ptr::copy_nonoverlapping(
+                src.params.as_ptr(),
+                addr_of_mut!((*dst).params).cast::<f64>(),
+                src.params().len(),
+            );
         }
     }
 }
@@ -533,10 +552,23 @@ impl TelemetryMsg {
             joint_err: [0.0; MAX_JOINTS],
             theta_hat: [0.0; MAX_PARAMS],
             x_m: [0.0; 3],
+            param_rev: 0,
+            n_params: 0,
+            param_seq: 0,
+            params: [0.0; MAX_TUNABLES],
         }
     }
     pub fn n(&self) -> usize {
         (self.n_joints as usize).min(MAX_JOINTS)
+    }
+    /// The tunable parameters' values (declaration order).
+    pub fn params(&self) -> &[f64] {
+        &self.params[..(self.n_params as usize).min(MAX_TUNABLES)]
+    }
+    /// Set the tunables' values and their count (truncated at [`MAX_TUNABLES`]).
+    pub fn set_params(&mut self, v: &[f64]) {
+        self.n_params = v.len().min(MAX_TUNABLES) as u32;
+        put(&mut self.params, v);
     }
     pub fn q_des(&self) -> &[f64] {
         head(&self.q_des, self.n_joints)
@@ -638,13 +670,13 @@ mod tests {
         assert_eq!(std::mem::size_of::<TorqueMsg>(), 64 + 128);
         assert_eq!(
             std::mem::size_of::<TelemetryMsg>(),
-            128 + 2 * 128 + 1280 + 24
+            128 + 2 * 128 + 1280 + 24 + 16 + 128
         );
         assert_eq!(std::mem::size_of::<PlantInfoMsg>(), 144 + 1280);
         assert_eq!(std::mem::size_of::<StatsMsg>(), 48 + 6 * 56);
         assert_eq!(
             std::mem::size_of::<MonitorBatch>(),
-            16 + MONITOR_BATCH * (464 + 192 + 1688)
+            16 + MONITOR_BATCH * (464 + 192 + 1832)
         );
         assert_eq!(MONITOR_BATCH, 64, "MonitorBatch/v3 holds 64 cycles");
     }

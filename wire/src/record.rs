@@ -119,6 +119,16 @@ pub struct TelemetryRec {
     /// Absent in recordings made before telemetry v3: read as empty.
     #[serde(default, deserialize_with = "nan_vec")]
     pub x_m: Vec<f64>,
+    /// Parameter changes applied so far (0: none); `default`: recordings made before
+    /// tunable parameters existed still load.
+    #[serde(default)]
+    pub param_rev: u32,
+    /// The first cycle computed with change `param_rev`; null while there is none.
+    #[serde(default)]
+    pub param_seq: Option<u64>,
+    /// The tunable parameters' values this cycle used (the law's declaration order).
+    #[serde(default, deserialize_with = "nan_vec")]
+    pub params: Vec<f64>,
 }
 
 impl From<&TelemetryMsg> for TelemetryRec {
@@ -137,6 +147,9 @@ impl From<&TelemetryMsg> for TelemetryRec {
             manipulability: t.manipulability,
             compute_ns: t.compute_ns,
             x_m: t.x_m.to_vec(),
+            param_rev: t.param_rev,
+            param_seq: (t.param_rev > 0).then_some(t.param_seq),
+            params: t.params().to_vec(),
         }
     }
 }
