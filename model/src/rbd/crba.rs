@@ -7,7 +7,7 @@
 
 use super::data::Data;
 use super::model::{Model, MAX_DOF};
-use super::spatial::{Inertia, Motion, Se3};
+use super::spatial::{Motion, Se3, SymInertia};
 
 /// `M(q)` into `data.m` (both triangles filled).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
@@ -20,10 +20,10 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
         data.li_m_i[i] = x;
         o = o.compose(&x);
         data.o_m_i[i] = o;
-        s_world[i] = o.act_motion(&joint.subspace());
-        data.ic[i] = o.act_inertia(&joint.inertia);
+        s_world[i] = joint.subspace_in(&o);
+        data.ic[i] = SymInertia::from_inertia(&joint.inertia).act(&o);
     }
-    let mut composite = Inertia::ZERO;
+    let mut composite = SymInertia::ZERO;
     for i in (0..n).rev() {
         composite = composite.add(&data.ic[i]);
         let f = composite.mul_motion(&s_world[i]);

@@ -14,6 +14,7 @@ pub mod crba;
 pub mod data;
 pub mod energy;
 pub mod fk;
+pub mod hessian;
 pub mod jacobian;
 pub mod model;
 pub mod regressor;
@@ -26,6 +27,10 @@ pub use crba::crba;
 pub use data::{Data, MAX_PARAMS};
 pub use energy::{kinetic_energy, potential_energy};
 pub use fk::{forward_kinematics, frame_placement};
+pub use hessian::{
+    manipulability_gradient, position_hessian, position_jacobian, pseudo_inverse, Hessian,
+    Manipulability,
+};
 pub use jacobian::{jacobian_time_variation, tip_jacobian};
 pub use model::{Frame, Joint, JointKind, JointLimits, Model, Shape, Visual, GRAVITY, MAX_DOF};
 pub use regressor::regressor;

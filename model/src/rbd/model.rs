@@ -49,6 +49,10 @@ pub struct Joint {
     pub limits: JointLimits,
     /// Precomputed by [`Joint::new`] for [`Joint::transform`].
     rot: [Mat3; 3],
+    /// `Some(k)` if the axis is the unit vector e_k (every Panda joint is z, the
+    /// UR5's y or z): the transform then needs no Rodrigues terms (Pinocchio's
+    /// revolute-X/Y/Z joint types).
+    unit_axis: Option<usize>,
 }
 
 impl Joint {
@@ -61,15 +65,44 @@ impl Joint {
         }
     }
 
+    /// Motion subspace in the frame `o` is expressed in, given `o` = this body's
+    /// placement (`o.act_motion(&self.subspace())`, without the rotation product
+    /// for a unit axis).
+    #[inline(always)]
+    pub fn subspace_in(&self, o: &Se3) -> Motion {
+        let z = match self.unit_axis {
+            Some(k) => o.r.column(k).into_owned(),
+            None => o.r * self.axis,
+        };
+        match self.kind {
+            JointKind::Revolute => Motion::new(o.p.cross(&z), z),
+            JointKind::Prismatic => Motion::new(z, Vec3::zeros()),
+        }
+    }
+
     /// Placement of this body in the previous body's frame at joint position q:
     /// `placement · exp(S q)`.
     #[inline(always)]
     pub fn transform(&self, q: f64) -> Se3 {
         match self.kind {
             JointKind::Revolute => {
+                let (s, c) = q.sin_cos();
+                let r0 = &self.placement.r;
+                // About e_k: columns k+1, k+2 (cyclic) of R₀ rotate in their plane,
+                // column k stays.
+                if let Some(k) = self.unit_axis {
+                    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                    let (ca, cb) = (r0.column(a), r0.column(b));
+                    let mut r = *r0;
+                    r.set_column(a, &(ca * c + cb * s));
+                    r.set_column(b, &(cb * c - ca * s));
+                    return Se3 {
+                        r,
+                        p: self.placement.p,
+                    };
+                }
                 // Rodrigues, premultiplied by the placement's rotation at build time:
                 // R₀ (c 1 + s [a]× + (1 − c) a aᵀ) = K₀ + c K_c + s K_s.
-                let (s, c) = q.sin_cos();
                 let k = &self.rot;
                 Se3 {
                     r: k[0] + k[1] * c + k[2] * s,
@@ -107,6 +140,7 @@ impl Joint {
                 Mat3::zeros(),
             ],
         };
+        let unit_axis = (0..3).find(|&k| axis[k] == 1.0 && axis.norm_squared() == 1.0);
         Joint {
             name,
             kind,
@@ -116,6 +150,7 @@ impl Joint {
             inertia,
             limits,
             rot,
+            unit_axis,
         }
     }
 }

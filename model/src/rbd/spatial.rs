@@ -357,3 +357,114 @@ impl Mat6 {
         }
     }
 }
+
+/// A spatial inertia as its 10 independent numbers: `m`, `h = m c` and the symmetric
+/// rotational inertia about the frame origin as `[xx, xy, yy, xz, yz, zz]` (the
+/// parameter order of [`Inertia::to_parameters`]). CRBA's composite inertias live in
+/// this form: adding two is 10 additions and rotating one touches 6 entries, not a
+/// 3×3 (or 6×6) matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymInertia {
+    pub m: f64,
+    pub h: Vec3,
+    pub i: [f64; 6],
+}
+
+impl SymInertia {
+    pub const ZERO: SymInertia = SymInertia {
+        m: 0.0,
+        h: Vec3::new(0.0, 0.0, 0.0),
+        i: [0.0; 6],
+    };
+
+    /// The 10 numbers of `i` (its rotational inertia assumed symmetric).
+    #[inline(always)]
+    pub fn from_inertia(i: &Inertia) -> Self {
+        let o = &i.io;
+        SymInertia {
+            m: i.m,
+            h: i.h,
+            i: [
+                o[(0, 0)],
+                o[(0, 1)],
+                o[(1, 1)],
+                o[(0, 2)],
+                o[(1, 2)],
+                o[(2, 2)],
+            ],
+        }
+    }
+
+    /// Inertia in frame b → frame a, for the placement `aMb`: `R I Rᵀ` on the six
+    /// entries (`A = R I`, then only the upper triangle of `A Rᵀ`: 45 products instead
+    /// of 54), then the parallel-axis shift to the new origin written for the first
+    /// moment (`I' = R I Rᵀ + (2 h·p + m p·p) 1 − p hᵀ − h pᵀ − m p pᵀ` with `h = R h_b`,
+    /// as [`Se3::act_inertia`]), again on six entries.
+    #[inline(always)]
+    pub fn act(&self, x: &Se3) -> SymInertia {
+        let r = &x.r;
+        let [xx, xy, yy, xz, yz, zz] = self.i;
+        // Rows of A = R I (I symmetric).
+        let a = |k: usize| {
+            let (r0, r1, r2) = (r[(k, 0)], r[(k, 1)], r[(k, 2)]);
+            [
+                r0 * xx + r1 * xy + r2 * xz,
+                r0 * xy + r1 * yy + r2 * yz,
+                r0 * xz + r1 * yz + r2 * zz,
+            ]
+        };
+        let (a0, a1, a2) = (a(0), a(1), a(2));
+        let dot = |a: &[f64; 3], k: usize| a[0] * r[(k, 0)] + a[1] * r[(k, 1)] + a[2] * r[(k, 2)];
+        let h = r * self.h;
+        let p = &x.p;
+        let m = self.m;
+        let diag = 2.0 * h.dot(p) + m * p.dot(p);
+        // −p_a h_b − h_a p_b − m p_a p_b for the entry (a, b).
+        let shift = |a: usize, b: usize| -(p[a] * h[b] + h[a] * p[b] + m * p[a] * p[b]);
+        SymInertia {
+            m,
+            h: h + p * m,
+            i: [
+                dot(&a0, 0) + diag + shift(0, 0),
+                dot(&a0, 1) + shift(0, 1),
+                dot(&a1, 1) + diag + shift(1, 1),
+                dot(&a0, 2) + shift(0, 2),
+                dot(&a1, 2) + shift(1, 2),
+                dot(&a2, 2) + diag + shift(2, 2),
+            ],
+        }
+    }
+
+    #[inline(always)]
+    pub fn add(&self, o: &SymInertia) -> SymInertia {
+        let (a, b) = (&self.i, &o.i);
+        SymInertia {
+            m: self.m + o.m,
+            h: self.h + o.h,
+            i: [
+                a[0] + b[0],
+                a[1] + b[1],
+                a[2] + b[2],
+                a[3] + b[3],
+                a[4] + b[4],
+                a[5] + b[5],
+            ],
+        }
+    }
+
+    /// `I · v` (momentum): `f = m v − h × ω`, `n = I_o ω + h × v`.
+    #[inline(always)]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        let [xx, xy, yy, xz, yz, zz] = self.i;
+        let w = &v.ang;
+        let iw = Vec3::new(
+            xx * w.x + xy * w.y + xz * w.z,
+            xy * w.x + yy * w.y + yz * w.z,
+            xz * w.x + yz * w.y + zz * w.z,
+        );
+        Force {
+            lin: self.m * v.lin - self.h.cross(w),
+            ang: iw + self.h.cross(&v.lin),
+        }
+    }
+}
