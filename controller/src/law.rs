@@ -22,6 +22,8 @@ pub enum ControlError {
     NonFiniteOutput,
     /// The task Jacobian lost rank (J Jᵀ not invertible): no pseudo-inverse.
     Singular,
+    /// q or q̇ does not have the model's number of joints (the slice-based n-joint laws).
+    WrongLength,
 }
 
 impl std::fmt::Display for ControlError {
@@ -30,6 +32,7 @@ impl std::fmt::Display for ControlError {
             ControlError::NonFiniteInput => "non-finite input (NaN or Inf in t, q, q̇ or f_ext)",
             ControlError::NonFiniteOutput => "non-finite torque or estimate rate",
             ControlError::Singular => "task Jacobian singular (J Jᵀ not invertible)",
+            ControlError::WrongLength => "q or q̇ length differs from the model's joint count",
         })
     }
 }

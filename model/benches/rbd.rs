@@ -3,11 +3,18 @@
 //! as URDF (`models/planar4-table-2.1.urdf`, `models/quanser4-qarm.urdf`) for the
 //! comparison with their closed forms (`cargo bench -p shared --bench models`).
 //!
+//! The group `planar4-closed-vs-rbd` times the planar4 closed form (model/src/model/
+//! planar4.rs, Table 2.1) and the generic path on the URDF of the same preset
+//! (`models/planar4-table-2.1.urdf`, written by `hilo model urdf`) side by side, on the
+//! same states, in one run: M, the regressor, forward dynamics.
+//!
 //! `cargo bench -p hilo-model --bench rbd -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use hilo_model::model::{Planar4, RobotModel, Vec4};
+use hilo_model::params::Planar4Params;
 use hilo_model::rbd::{self, Data, Model};
 use hilo_model::urdf;
 
@@ -89,6 +96,65 @@ fn bench_robot(c: &mut Criterion, label: &str, model: &Model, with_regressor: bo
     g.finish();
 }
 
+/// Closed form and generic path on the same robot and states, alternating per function.
+fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
+    let closed = Planar4::new(Planar4Params::preset("table-2.1").expect("preset table-2.1"));
+    let model = load("planar4-table-2.1.urdf", "tip");
+    let mut data = Data::new(&model);
+    let st = states(4);
+    let v4: Vec<[Vec4; 3]> = st
+        .iter()
+        .map(|[q, v, a]| {
+            [
+                Vec4::from_column_slice(q),
+                Vec4::from_column_slice(v),
+                Vec4::from_column_slice(a),
+            ]
+        })
+        .collect();
+    let mut g = c.benchmark_group("planar4-closed-vs-rbd");
+    let mut i = 0;
+    let mut k = || {
+        i = (i + 1) % 64;
+        i
+    };
+    g.bench_function("mass_matrix/closed", |b| {
+        b.iter(|| black_box(closed.mass_matrix(black_box(&v4[k()][0]))[(0, 0)]))
+    });
+    g.bench_function("mass_matrix/rbd", |b| {
+        b.iter(|| {
+            rbd::crba(&model, &mut data, black_box(&st[k()][0]));
+            black_box(data.m[(0, 0)])
+        })
+    });
+    g.bench_function("regressor/closed", |b| {
+        b.iter(|| {
+            let [q, v, a] = &v4[k()];
+            black_box(closed.regressor(black_box(q), v, v, a)[(0, 0)])
+        })
+    });
+    g.bench_function("regressor/rbd", |b| {
+        b.iter(|| {
+            let [q, v, a] = &st[k()];
+            rbd::regressor(&model, &mut data, black_box(q), v, v, a);
+            black_box(data.y[(0, 0)])
+        })
+    });
+    g.bench_function("forward_dynamics/closed", |b| {
+        b.iter(|| {
+            let [q, v, a] = &v4[k()];
+            black_box(closed.forward_dynamics(black_box(q), v, a).map(|x| x[0]))
+        })
+    });
+    g.bench_function("forward_dynamics/rbd", |b| {
+        b.iter(|| {
+            let [q, v, a] = &st[k()];
+            black_box(rbd::aba(&model, &mut data, black_box(q), v, a)[0])
+        })
+    });
+    g.finish();
+}
+
 fn benches(c: &mut Criterion) {
     bench_robot(c, "panda", &load("panda.urdf", "panda_hand_tcp"), true);
     bench_robot(
@@ -103,6 +169,7 @@ fn benches(c: &mut Criterion) {
         &load("quanser4-qarm.urdf", "payload"),
         true,
     );
+    bench_planar4_closed_vs_rbd(c);
 }
 
 criterion_group!(rbd_benches, benches);
