@@ -119,7 +119,7 @@ fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
         i
     };
     g.bench_function("mass_matrix/closed", |b| {
-        b.iter(|| black_box(closed.mass_matrix(black_box(&v4[k()][0]))[(0, 0)]))
+        b.iter(|| black_box(closed.mass_matrix(black_box(&v4[k()][0]))))
     });
     g.bench_function("mass_matrix/rbd", |b| {
         b.iter(|| {
@@ -130,7 +130,8 @@ fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
     g.bench_function("regressor/closed", |b| {
         b.iter(|| {
             let [q, v, a] = &v4[k()];
-            black_box(closed.regressor(black_box(q), v, v, a)[(0, 0)])
+            // The whole matrix: black-boxing one entry lets the optimiser drop the rest.
+            black_box(closed.regressor(black_box(q), v, v, a))
         })
     });
     g.bench_function("regressor/rbd", |b| {
@@ -143,7 +144,7 @@ fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
     g.bench_function("forward_dynamics/closed", |b| {
         b.iter(|| {
             let [q, v, a] = &v4[k()];
-            black_box(closed.forward_dynamics(black_box(q), v, a).map(|x| x[0]))
+            black_box(closed.forward_dynamics(black_box(q), v, a))
         })
     });
     g.bench_function("forward_dynamics/rbd", |b| {
