@@ -262,8 +262,8 @@ impl AdaptiveTaskN {
         }
         self.reference(q, qd, target)?;
         let last = &mut self.last;
-        for i in 0..n {
-            last.s[i] = qd[i] - last.qr_d[i];
+        for ((s, v), r) in last.s.iter_mut().zip(qd).zip(&last.qr_d) {
+            *s = v - r;
         }
         rbd::regressor(
             &self.model,

@@ -199,8 +199,7 @@ fn update_allocates_nothing_and_rejects_bad_input_without_changing_state() {
     );
     assert_eq!(ok, 500);
 
-    for k in 0..20 {
-        let (q, qd, target) = &inputs[k];
+    for (k, (q, qd, target)) in inputs.iter().enumerate().take(20) {
         law.update(k as f64 * 1e-3, q, qd, target).unwrap();
     }
     let before = law.theta_hat().to_vec();

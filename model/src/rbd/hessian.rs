@@ -136,8 +136,8 @@ pub fn pseudo_inverse(out: &mut Hessian, min_det: f64) -> bool {
         a_dot += x + x.transpose();
     }
     out.det = a.determinant();
-    // `!(det > min)` also catches NaN.
-    if !(out.det > min_det) {
+    // NaN fails this test too.
+    if out.det.is_nan() || out.det <= min_det {
         return false;
     }
     let Some(a_inv) = a.try_inverse() else {
