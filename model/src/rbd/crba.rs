@@ -16,10 +16,9 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     let mut s_world = [Motion::ZERO; MAX_DOF];
     let mut o = Se3::IDENTITY;
     for (i, joint) in model.joints.iter().enumerate() {
-        let x = joint.transform(q[i]);
-        data.li_m_i[i] = x;
-        o = o.compose(&x);
-        data.o_m_i[i] = o;
+        // The placements are not stored (CRBA's only result is M): 24 stores per body
+        // saved.
+        o = o.compose(&joint.transform(q[i]));
         s_world[i] = joint.subspace_in(&o);
         data.ic[i] = SymInertia::from_inertia(&joint.inertia).act(&o);
     }
