@@ -7,7 +7,7 @@
 
 use super::data::Data;
 use super::model::{Model, MAX_DOF};
-use super::spatial::{Inertia, Motion, Se3};
+use super::spatial::{Motion, Se3, SymInertia};
 
 /// `M(q)` into `data.m` (both triangles filled).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
@@ -16,14 +16,13 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     let mut s_world = [Motion::ZERO; MAX_DOF];
     let mut o = Se3::IDENTITY;
     for (i, joint) in model.joints.iter().enumerate() {
-        let x = joint.transform(q[i]);
-        data.li_m_i[i] = x;
-        o = o.compose(&x);
-        data.o_m_i[i] = o;
-        s_world[i] = o.act_motion(&joint.subspace());
-        data.ic[i] = o.act_inertia(&joint.inertia);
+        // The placements are not stored (CRBA's only result is M): 24 stores per body
+        // saved.
+        o = o.compose(&joint.transform(q[i]));
+        s_world[i] = joint.subspace_in(&o);
+        data.ic[i] = SymInertia::from_inertia(&joint.inertia).act(&o);
     }
-    let mut composite = Inertia::ZERO;
+    let mut composite = SymInertia::ZERO;
     for i in (0..n).rev() {
         composite = composite.add(&data.ic[i]);
         let f = composite.mul_motion(&s_world[i]);
