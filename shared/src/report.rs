@@ -172,6 +172,7 @@ impl ControllerReport {
                 rms_task_m: f64::NAN,
                 final_task_m: f64::NAN,
                 window_s: f64::NAN,
+                rms_model_m: None,
             },
             manipulability_mean: f64::NAN,
             cpu_pct: f64::NAN,
