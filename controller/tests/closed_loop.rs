@@ -47,7 +47,12 @@ fn manipulability_subtask_raises_mean_manipulability() {
         with.w_mean >= 1.2 * without.w_mean,
         "{with:?} vs {without:?}"
     );
-    assert!(with.rms_task <= 1e-3 && without.rms_task <= 1e-3);
+    // The scenario's own [expect] bound on the task error (its gains since the ×3 rule:
+    // the law ≈ 5e-4 m, without adaptation ≈ 8e-3 m).
+    assert!(
+        with.rms_task <= 2e-3 && without.rms_task <= 2e-3,
+        "{with:?} vs {without:?}"
+    );
 }
 
 fn push_x(t: f64) -> [f64; 3] {
