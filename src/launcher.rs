@@ -600,7 +600,7 @@ fn build_summary(
     plant.rate_hz = sc.run.rate_hz;
     RunSummary {
         scenario: sc.name.clone(),
-        robot: sc.robot.kind().as_str().to_string(),
+        robot: sc.robot_name(),
         controller: sc.controller.kind().as_str().to_string(),
         wait: args.wait.as_str().into(),
         session: common.session.clone(),

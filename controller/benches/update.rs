@@ -81,7 +81,7 @@ fn updates(c: &mut Criterion) {
             Bench {
                 c,
                 name: label.into(),
-                q0: sc.q0,
+                q0: sc.q0.four(),
             },
         )
         .unwrap();

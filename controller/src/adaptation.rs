@@ -10,7 +10,7 @@ use nalgebra::SMatrix;
 
 /// Longest step the estimate integrates over at once; a longer gap (a new plant run,
 /// a paused loop) restarts the integration instead of jumping.
-const MAX_STEP_S: f64 = 0.1;
+pub(crate) const MAX_STEP_S: f64 = 0.1;
 
 #[derive(Clone, Debug)]
 pub struct Estimate<const NP: usize> {

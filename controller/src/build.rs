@@ -9,7 +9,10 @@ use shared::scenario::{
     AdaptationConfig, ControllerConfig as Law, FlPdForm, Scenario, TrajectoryConfig,
 };
 
+use hilo_model::rbd::Model;
+
 use crate::adaptive_joint::AdaptiveJoint;
+use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN};
 use crate::adaptive_task::AdaptiveTask;
 use crate::fl_pd::FlPd;
 use crate::impedance::Impedance;
@@ -44,12 +47,19 @@ pub trait LawVisitor {
 /// validation guarantees the combinations (a task-space law on planar4 with a
 /// task-space trajectory, impedance with a point), so this is a match on the law.
 pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Result<V::Out> {
-    let joint = || JointTrajectory::from_config(&sc.trajectory, sc.q0);
+    if sc.urdf.is_some() {
+        return Err(HiloError::config(
+            &sc.file,
+            "robot.urdf",
+            "a URDF robot runs the n-joint laws (build::chain_law), not the 4-DOF ones",
+        ));
+    }
+    let joint = || JointTrajectory::from_config(&sc.trajectory, sc.q0.four());
     match (&sc.robot, &sc.controller) {
         (RobotParams::Planar4(p), Law::FlPd(g)) => Ok(joint_space_law(
             Planar4::new(p.clone()),
-            g.kp,
-            g.kd,
+            g.kp.four(),
+            g.kd.four(),
             None,
             g.form(),
             joint(),
@@ -57,8 +67,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
         )),
         (RobotParams::Quanser4(p), Law::FlPd(g)) => Ok(joint_space_law(
             Quanser4::new(p.clone()),
-            g.kp,
-            g.kd,
+            g.kp.four(),
+            g.kd.four(),
             None,
             g.form(),
             joint(),
@@ -68,8 +78,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let m = Planar4::new(p.clone());
             Ok(joint_space_law(
                 m,
-                g.kp,
-                g.kd,
+                g.kp.four(),
+                g.kd.four(),
                 Some(&g.adaptation),
                 FlPdForm::Full,
                 joint(),
@@ -80,8 +90,8 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let m = Quanser4::new(p.clone());
             Ok(joint_space_law(
                 m,
-                g.kp,
-                g.kd,
+                g.kp.four(),
+                g.kd.four(),
                 Some(&g.adaptation),
                 FlPdForm::Full,
                 joint(),
@@ -90,7 +100,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
         }
         (RobotParams::Planar4(p), Law::AdaptiveTask(c)) => {
             let m = Planar4::new(p.clone());
-            let x0 = m.forward_kinematics(&Vec4::from(sc.q0));
+            let x0 = m.forward_kinematics(&Vec4::from(sc.q0.four()));
             let tr = TaskTrajectory::from_config(&sc.trajectory, [x0[0], x0[1]])
                 .ok_or_else(|| unsupported(sc))?;
             let subtask = SubTaskLaw::from_config(&c.subtask());
@@ -118,6 +128,42 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             "this scenario's controller is an external process, not a built-in law: \
              start it (or let `hilo run`/`hilo test` start it) instead of `hilo controller`",
         )),
+    }
+}
+
+/// The n-joint laws a URDF robot runs (the variants are statically dispatched by
+/// whoever matches on them).
+#[derive(Clone, Debug)]
+pub enum ChainLaws {
+    FlPd(FlPdN),
+    AdaptiveJoint(AdaptiveJointN),
+}
+
+/// The scenario's law on its URDF chain; `Ok(None)` for a seed robot.
+pub fn chain_law(sc: &Scenario) -> Result<Option<ChainLaws>> {
+    let Some(model) = &sc.urdf else {
+        return Ok(None);
+    };
+    let model: &Model = model;
+    let tr = || ChainTrajectory::from_config(&sc.trajectory, sc.q0.as_slice());
+    match &sc.controller {
+        Law::FlPd(g) => Ok(Some(ChainLaws::FlPd(
+            FlPdN::new(model.clone(), g.kp.as_slice(), g.kd.as_slice(), tr()).with_form(g.form()),
+        ))),
+        Law::AdaptiveJoint(g) => Ok(Some(ChainLaws::AdaptiveJoint(AdaptiveJointN::new(
+            model.clone(),
+            g.kp.as_slice(),
+            g.kd.as_slice(),
+            &g.adaptation,
+            tr(),
+        )))),
+        Law::Command(_) => Err(HiloError::config(
+            &sc.file,
+            "controller.command",
+            "this scenario's controller is an external process, not a built-in law: \
+             start it (or let `hilo run`/`hilo test` start it) instead of `hilo controller`",
+        )),
+        _ => Err(unsupported(sc)),
     }
 }
 

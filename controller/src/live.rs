@@ -10,7 +10,6 @@ use hilo_wire::cycle::{ControllerCycle, Event};
 use hilo_wire::messages::{flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
 use hilo_wire::WireError;
-use nalgebra::SVector;
 use shared::clock::{now_ns, sleep_until_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
@@ -20,7 +19,9 @@ use shared::scenario::Scenario;
 use shared::signals;
 use shared::wait::SpinBudget;
 
-use crate::build::{with_law, BuildOptions, LawVisitor};
+use crate::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
+use crate::chain::{ChainCommand, ChainInput, ChainLaw};
+use hilo_model::rbd::{self, Data, MAX_DOF};
 use crate::law::{Command, ControlError, ControlLaw, LawInput};
 use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
 
@@ -126,15 +127,16 @@ pub fn run(args: &LiveArgs) -> Result<()> {
     let mut sc = args.common.load_scenario()?;
     signals::install();
     if args.resume {
+        let np = n_params(&sc);
         match (last_published_estimate(&args.common.session)?, sc.controller.adaptation_mut()) {
-            (Some(th), Some(ad)) if th.len() == shared::model::AnyRobot::from_params(&sc.robot).n_params() => {
+            (Some(th), Some(ad)) if th.len() == np => {
                 eprintln!("controller: resuming from the last published estimate ({} parameters)", th.len());
                 ad.theta_hat0 = shared::scenario::ThetaHat0::Values(th);
             }
             (Some(th), Some(_)) => eprintln!(
                 "controller: --resume: the published estimate has {} parameters, this robot {}; starting from the scenario's",
                 th.len(),
-                shared::model::AnyRobot::from_params(&sc.robot).n_params()
+                np
             ),
             (None, Some(_)) => eprintln!(
                 "controller: --resume: no estimate published in session `{}`; starting from the scenario's",
@@ -143,10 +145,23 @@ pub fn run(args: &LiveArgs) -> Result<()> {
             (_, None) => eprintln!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind().as_str()),
         }
     }
+    match chain_law(&sc)? {
+        Some(ChainLaws::FlPd(law)) => return serve_loop(Chain::new(law), &sc, args),
+        Some(ChainLaws::AdaptiveJoint(law)) => return serve_loop(Chain::new(law), &sc, args),
+        None => {}
+    }
     let opts = BuildOptions {
         subtask: !args.no_subtask,
     };
     with_law(&sc, opts, Live { sc: &sc, args })?
+}
+
+/// Length of the scenario robot's Θ.
+fn n_params(sc: &Scenario) -> usize {
+    match &sc.urdf {
+        Some(m) => 10 * m.nv(),
+        None => shared::model::AnyRobot::from_params(&sc.robot).n_params(),
+    }
 }
 
 /// Runs the loop with whichever (model, law) the scenario configures.
@@ -376,6 +391,11 @@ where
     R: RobotModel<TD, NP>,
     L: ControlLaw,
 {
+    serve_loop(Seed::<R, L, TD, NP>::new(model, law), sc, args)
+}
+
+/// The loop around whatever [`Served`] law the scenario configured.
+fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
     let common = &args.common;
     let sess = Session::join(&common.session, "controller")?;
     let ports = open_ports(&sess, common, sc)?;
@@ -383,10 +403,10 @@ where
     eprintln!(
         "controller: session `{}`, {} on {}, waiting for the plant",
         sess.name,
-        law.name(),
-        model.name()
+        p.law_name(),
+        p.robot_name()
     );
-    let mut c = Controller::new(model, law, sc, sess, ports);
+    let mut c = Controller::new(p, sc, sess, ports);
     let cpu = shared::cpu::CpuMeter::start();
     let outcome = c.serve(args);
     let mut report = c.report();
@@ -395,10 +415,222 @@ where
     outcome
 }
 
-/// One controller run: everything the loop touches, allocated before the first state.
-struct Controller<R, L, const TD: usize, const NP: usize> {
+/// What the loop needs of the law it serves and of the model its telemetry uses.
+/// Two implementations, both statically dispatched: [`Seed`] (a 4-DOF closed-form
+/// model with a [`ControlLaw`]) and [`Chain`] (an n-joint [`ChainLaw`] on a URDF).
+trait Served {
+    fn law_name(&self) -> &'static str;
+    fn robot_name(&self) -> &str;
+    fn n_joints(&self) -> usize;
+    fn task_dim(&self) -> usize;
+    /// The model's true Θ (configure time).
+    fn theta_true(&self) -> Vec<f64>;
+    /// Take the law's input from a state whose joint count was checked (outside the
+    /// timed part, as before).
+    fn take_state(&mut self, s: &StateMsg);
+    /// The law's `start` at the input taken last.
+    fn start(&mut self);
+    /// The law's `update` at the input taken last: the timed part.
+    fn update(&mut self, period: f64) -> std::result::Result<(), ControlError>;
+    /// τ of the last successful update (n entries).
+    fn tau(&self) -> &[f64];
+    /// Telemetry of the last successful update.
+    fn fill_telemetry(&mut self, tel: &mut TelemetryMsg, seq: u64, compute_ns: u64);
+    fn t(&self) -> f64;
+    fn theta_hat(&self) -> &[f64];
+    fn lyapunov(&mut self, theta: &[f64]) -> Option<f64>;
+    fn gamma_max(&self) -> f64;
+}
+
+/// A seed robot's closed-form model and its 4-DOF law (`TD`, `NP`: the model's task
+/// dimension and parameter count).
+struct Seed<R, L, const TD: usize, const NP: usize> {
     model: R,
     law: L,
+    input: LawInput,
+    cmd: Command,
+}
+
+impl<R, L, const TD: usize, const NP: usize> Seed<R, L, TD, NP> {
+    fn new(model: R, law: L) -> Self {
+        Seed {
+            model,
+            law,
+            input: LawInput {
+                t: 0.0,
+                q: Vec4::zeros(),
+                qd: Vec4::zeros(),
+                f_ext: [0.0; 3],
+            },
+            cmd: Command {
+                tau: Vec4::zeros(),
+                q_des: None,
+                x_des: None,
+            },
+        }
+    }
+}
+
+impl<R, L, const TD: usize, const NP: usize> Served for Seed<R, L, TD, NP>
+where
+    R: RobotModel<TD, NP>,
+    L: ControlLaw,
+{
+    fn law_name(&self) -> &'static str {
+        self.law.name()
+    }
+    fn robot_name(&self) -> &str {
+        self.model.name()
+    }
+    fn n_joints(&self) -> usize {
+        NDOF
+    }
+    fn task_dim(&self) -> usize {
+        TD
+    }
+    fn theta_true(&self) -> Vec<f64> {
+        self.model.theta().iter().copied().collect()
+    }
+    #[inline]
+    fn take_state(&mut self, s: &StateMsg) {
+        self.input = law_input(s);
+    }
+    fn start(&mut self) {
+        self.law.start(&self.input);
+    }
+    #[inline]
+    fn update(&mut self, period: f64) -> std::result::Result<(), ControlError> {
+        self.cmd = law_update(&mut self.law, &self.input, period)?;
+        Ok(())
+    }
+    fn tau(&self) -> &[f64] {
+        self.cmd.tau.as_slice()
+    }
+    fn fill_telemetry(&mut self, tel: &mut TelemetryMsg, seq: u64, compute_ns: u64) {
+        fill_telemetry(
+            tel,
+            &self.model,
+            &self.law,
+            &self.cmd,
+            &self.input,
+            seq,
+            compute_ns,
+        );
+    }
+    fn t(&self) -> f64 {
+        self.input.t
+    }
+    fn theta_hat(&self) -> &[f64] {
+        self.law.theta_hat()
+    }
+    fn lyapunov(&mut self, theta: &[f64]) -> Option<f64> {
+        self.law.lyapunov(theta)
+    }
+    fn gamma_max(&self) -> f64 {
+        self.law.gamma_max()
+    }
+}
+
+/// An n-joint law on a URDF chain, with a workspace of its own for the telemetry's
+/// kinematics (the tip position of q and of q_d, the manipulability).
+struct Chain<L> {
+    law: L,
+    data: Data,
+    theta_true: Vec<f64>,
+    input: ChainInput,
+    cmd: ChainCommand,
+}
+
+impl<L: ChainLaw> Chain<L> {
+    fn new(law: L) -> Self {
+        let m = law.model();
+        Chain {
+            data: Data::new(m),
+            theta_true: m.parameters(),
+            input: ChainInput::new(0.0, &[0.0; MAX_DOF][..m.nv()], &[0.0; MAX_DOF][..m.nv()], [0.0; 3]),
+            cmd: ChainCommand::default(),
+            law,
+        }
+    }
+}
+
+impl<L: ChainLaw> Served for Chain<L> {
+    fn law_name(&self) -> &'static str {
+        self.law.name()
+    }
+    fn robot_name(&self) -> &str {
+        &self.law.model().name
+    }
+    fn n_joints(&self) -> usize {
+        self.law.model().nv()
+    }
+    fn task_dim(&self) -> usize {
+        3
+    }
+    fn theta_true(&self) -> Vec<f64> {
+        self.theta_true.clone()
+    }
+    #[inline]
+    fn take_state(&mut self, s: &StateMsg) {
+        let n = s.n_joints as usize;
+        self.input = ChainInput::new(s.t_sim, &s.q[..n], &s.qd[..n], s.f_ext);
+    }
+    fn start(&mut self) {
+        self.law.start(&self.input);
+    }
+    #[inline]
+    fn update(&mut self, period: f64) -> std::result::Result<(), ControlError> {
+        self.cmd = *self.law.update(&self.input, period)?;
+        Ok(())
+    }
+    fn tau(&self) -> &[f64] {
+        &self.cmd.tau[..self.input.n]
+    }
+    fn fill_telemetry(&mut self, tel: &mut TelemetryMsg, seq: u64, compute_ns: u64) {
+        let n = self.input.n;
+        let model = self.law.model();
+        tel.seq = seq;
+        tel.t_sim = self.input.t;
+        tel.compute_ns = compute_ns;
+        let mut e = [0.0; MAX_DOF];
+        for (i, e) in e[..n].iter_mut().enumerate() {
+            *e = self.cmd.q_des[i] - self.input.q[i];
+        }
+        tel.set_joints(&self.cmd.q_des[..n], &e[..n]);
+        rbd::forward_kinematics(model, &mut self.data, &self.cmd.q_des[..n]);
+        let xd = self.data.o_m_tip.p;
+        // Last: the Jacobian's FK leaves the measured tip in data.
+        rbd::tip_jacobian(model, &mut self.data, self.input.q());
+        let x = self.data.o_m_tip.p;
+        tel.task_dim = 3;
+        for i in 0..3 {
+            tel.x[i] = x[i];
+            tel.x_des[i] = xd[i];
+            tel.task_err[i] = xd[i] - x[i];
+        }
+        let jv = self.data.j.fixed_rows::<3>(0);
+        let a = jv * jv.transpose();
+        tel.manipulability = a.determinant().max(0.0).sqrt();
+        tel.set_theta_hat(self.law.theta_hat());
+        tel.theta_hat_dot_norm = self.law.theta_hat_dot_norm();
+    }
+    fn t(&self) -> f64 {
+        self.input.t
+    }
+    fn theta_hat(&self) -> &[f64] {
+        self.law.theta_hat()
+    }
+    fn lyapunov(&mut self, theta: &[f64]) -> Option<f64> {
+        self.law.lyapunov(theta)
+    }
+    fn gamma_max(&self) -> f64 {
+        self.law.gamma_max()
+    }
+}
+
+/// One controller run: everything the loop touches, allocated before the first state.
+struct Controller<P> {
+    p: P,
     sess: Session,
     ports: Ports,
     cycle: ControllerCycle,
@@ -418,18 +650,13 @@ struct Controller<R, L, const TD: usize, const NP: usize> {
     last_stats: u64,
 }
 
-impl<R, L, const TD: usize, const NP: usize> Controller<R, L, TD, NP>
-where
-    R: RobotModel<TD, NP>,
-    L: ControlLaw,
-{
-    fn new(model: R, law: L, sc: &Scenario, sess: Session, ports: Ports) -> Self {
+impl<P: Served> Controller<P> {
+    fn new(p: P, sc: &Scenario, sess: Session, ports: Ports) -> Self {
         let mut tel = TelemetryMsg::zeroed();
-        tel.task_dim = TD as u32;
-        let theta_true: Vec<f64> = model.theta().iter().copied().collect();
+        tel.task_dim = p.task_dim() as u32;
+        let theta_true = p.theta_true();
         Controller {
-            model,
-            law,
+            p,
             sess,
             ports,
             cycle: ControllerCycle::new(now_ns()),
@@ -497,20 +724,22 @@ where
     /// A new plant run (first state, or a restart): the law starts afresh at the run's
     /// first state (ros2_control's on_activate), and so does the Lyapunov oracle.
     fn begin_run(&mut self, s: &StateMsg) {
-        self.law.start(&law_input(s));
+        self.p.take_state(s);
+        self.p.start();
         self.lyapunov.restart();
     }
 
     /// A state for another robot (joint count) is a configuration error: say which.
     #[inline]
     fn check_joints(&self, s: &StateMsg) -> Result<()> {
-        if s.n_joints as usize == NDOF {
+        let n = self.p.n_joints();
+        if s.n_joints as usize == n {
             return Ok(());
         }
         Err(WireError::JointCount {
             service: "state",
             role: "controller",
-            expected: NDOF,
+            expected: n,
             got: s.n_joints as usize,
         }
         .into())
@@ -524,13 +753,13 @@ where
 
     /// Compute τ for `s`, send it, then telemetry and the once-a-second stats.
     fn answer(&mut self, s: &StateMsg, t_recv: u64) -> Result<()> {
-        let input = law_input(s);
+        self.p.take_state(s);
         // The performance-critical part, and the only part the compute time covers.
         let c0 = now_ns();
-        let result = law_update(&mut self.law, &input, self.period);
+        let result = self.p.update(self.period);
         let c1 = now_ns();
-        let cmd = match result {
-            Ok(cmd) => Some(cmd),
+        let ok = match result {
+            Ok(()) => true,
             Err(e) => {
                 // No torque for this state. Say so explicitly with a NaN torque, which
                 // the plant rejects and covers with its fallback (silence would stall
@@ -542,50 +771,44 @@ where
                     );
                 }
                 self.update_errors += 1;
-                None
+                false
             }
         };
         let mut msg = self.cycle.answer_for(s, t_recv);
         msg.t_compute_start_ns = c0;
         msg.t_compute_end_ns = c1;
-        let tau = cmd.as_ref().map_or(Vec4::repeat(f64::NAN), |c| c.tau);
-        msg.set_tau(tau.as_slice());
+        if ok {
+            msg.set_tau(self.p.tau());
+        } else {
+            msg.set_tau(&[f64::NAN; MAX_DOF][..self.p.n_joints()]);
+        }
         self.send_torque(&msg)?;
         self.cycle.sent(&msg);
         self.cycles += 1;
         self.compute.record(c1 - c0);
-        if let Some(cmd) = &cmd {
+        if ok {
             // Telemetry after the torque is out: never delays the plant.
-            self.publish_telemetry(cmd, &input, s.seq, c1 - c0);
+            self.publish_telemetry(s.seq, c1 - c0);
         }
         self.send_stats_now_and_then(c1);
         Ok(())
     }
 
-    fn publish_telemetry(&mut self, cmd: &Command, input: &LawInput, seq: u64, compute_ns: u64) {
-        fill_telemetry(
-            &mut self.tel,
-            &self.model,
-            &self.law,
-            cmd,
-            input,
-            seq,
-            compute_ns,
-        );
-        self.lyapunov.push(
-            self.law.lyapunov(&self.theta_true),
-            self.law.theta_hat(),
-            &self.theta_true,
-        );
+    fn publish_telemetry(&mut self, seq: u64, compute_ns: u64) {
+        self.p.fill_telemetry(&mut self.tel, seq, compute_ns);
+        let v = self.p.lyapunov(&self.theta_true);
+        self.lyapunov
+            .push(v, self.p.theta_hat(), &self.theta_true);
         let tel = &self.tel;
-        let task_err = SVector::<f64, TD>::from_fn(|i, _| tel.task_err[i]).norm();
-        let je: [f64; NDOF] = std::array::from_fn(|i| tel.joint_err[i]);
-        self.tracking.push(&je, task_err);
+        let td = self.p.task_dim().min(3);
+        let task_err = tel.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
+        let n = self.p.n_joints();
+        self.tracking.push(&tel.joint_err[..n], task_err);
         self.means.push(
-            input.t,
+            self.p.t(),
             tel.theta_hat_dot_norm,
             tel.manipulability,
-            self.law.theta_hat(),
+            self.p.theta_hat(),
         );
         // The valid part only: a law without estimates sends 3 of the 26 cache lines.
         let _ = session::send_valid(&self.ports.telemetry, &self.tel);
@@ -603,10 +826,10 @@ where
 
     fn report(&self) -> ControllerReport {
         let theta_true = self.theta_true.clone();
-        let theta_hat: Vec<f64> = self.law.theta_hat().to_vec();
+        let theta_hat: Vec<f64> = self.p.theta_hat().to_vec();
         let rel_err_final = relative_error(&theta_hat, &theta_true);
         ControllerReport {
-            controller: self.law.name().into(),
+            controller: self.p.law_name().into(),
             cycles: self.cycles,
             resent: self.cycle.resent(),
             compute_ns: self.compute.summary(),
@@ -621,7 +844,7 @@ where
                 lyapunov_initial: self.lyapunov.initial(),
                 lyapunov_max_rise: self.lyapunov.max_rise(),
                 theta_tilde_norm_max: self.lyapunov.theta_tilde_norm_max(),
-                theta_tilde_bound: self.lyapunov.theta_tilde_bound(self.law.gamma_max()),
+                theta_tilde_bound: self.lyapunov.theta_tilde_bound(self.p.gamma_max()),
             },
             manipulability_mean: self.means.manipulability_mean(),
             update_errors: self.update_errors,

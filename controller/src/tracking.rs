@@ -38,7 +38,7 @@ impl TrackingWindow {
     /// (the telemetry convention): the joint figures of a window holding such a cycle
     /// are NaN (`null` in the summary), never 0.
     #[inline]
-    pub fn push(&mut self, joint_err: &[f64; 4], task_err_norm: f64) {
+    pub fn push(&mut self, joint_err: &[f64], task_err_norm: f64) {
         let joint_sq: f64 = joint_err.iter().map(|e| e * e).sum();
         // f64::max drops NaN, so carry "absent" through explicitly.
         let joint_max = if joint_sq.is_nan() {

@@ -34,10 +34,10 @@ impl JointTrajectory {
                 omega,
                 phase,
             } => JointTrajectory::Cosine {
-                offset: Vec4::from(*offset),
-                amplitude: Vec4::from(*amplitude),
-                omega: Vec4::from(*omega),
-                phase: Vec4::from(*phase),
+                offset: Vec4::from(offset.four()),
+                amplitude: Vec4::from(amplitude.four()),
+                omega: Vec4::from(omega.four()),
+                phase: Vec4::from(phase.four()),
             },
             // Task-space references belong to task-space laws (the scenario checks
             // the pairing); a joint-space view of one is "stay where you are".

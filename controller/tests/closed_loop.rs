@@ -88,7 +88,7 @@ fn joint_trajectories_of_the_quanser_scenarios_stay_inside_the_limits() {
     use shared::params::QARM_JOINT_LIMITS;
     for name in ["quanser-fl-pd", "quanser-adaptive"] {
         let sc = scenario(name);
-        let tr = controller::trajectory::JointTrajectory::from_config(&sc.trajectory, sc.q0);
+        let tr = controller::trajectory::JointTrajectory::from_config(&sc.trajectory, sc.q0.four());
         for k in 0..2000 {
             let q = tr.at(k as f64 * 0.01).q;
             for i in 0..4 {

@@ -23,7 +23,7 @@ const SCENARIOS: &[&str] = &[
 /// The start configuration drifting, under a force (so impedance's model moves).
 fn input(sc: &Scenario, k: usize, phase: f64) -> LawInput {
     let t = k as f64 * 1e-3;
-    let q0 = Vec4::from(sc.q0);
+    let q0 = Vec4::from(sc.q0.four());
     let w = Vec4::new(0.3, -0.2, 0.25, 0.4);
     LawInput {
         t,

@@ -6,7 +6,8 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use controller::build::{with_law, BuildOptions, LawVisitor};
+use controller::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
+use controller::chain::{ChainInput, ChainLaw};
 use controller::law::{Command, ControlError, ControlLaw, LawInput};
 use shared::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
@@ -56,7 +57,7 @@ const SCENARIOS: &[&str] = &[
 /// Inputs along a plausible motion: the start configuration drifting a little.
 fn input(sc: &Scenario, k: usize) -> LawInput {
     let t = k as f64 * 1e-3;
-    let q0 = Vec4::from(sc.q0);
+    let q0 = Vec4::from(sc.q0.four());
     let w = Vec4::new(0.3, -0.2, 0.25, 0.4);
     LawInput {
         t,
@@ -212,4 +213,111 @@ fn non_finite_input_is_an_error_and_changes_nothing() {
         )
         .unwrap();
     }
+}
+
+/// The URDF scenarios' n-joint laws (fl-pd, its degraded form, adaptive-joint).
+const CHAIN_SCENARIOS: &[&str] = &["panda-fl-pd", "panda-adaptive-joint", "ur5-fl-pd"];
+
+/// Inputs of n joints along a plausible motion about the start configuration.
+fn chain_input(sc: &Scenario, k: usize) -> ChainInput {
+    let t = k as f64 * 1e-3;
+    let n = sc.n_joints();
+    let mut q = [0.0; 16];
+    let mut qd = [0.0; 16];
+    for i in 0..n {
+        let w = 0.2 + 0.05 * i as f64;
+        q[i] = sc.q0[i] + w * 0.1 * (3.0 * t).sin();
+        qd[i] = w * 0.3 * (3.0 * t).cos();
+    }
+    ChainInput::new(t, &q[..n], &qd[..n], [1.0, -0.5, 0.0])
+}
+
+/// Allocations made by `law`'s start and 2000 updates (a restart halfway).
+fn chain_allocs<L: ChainLaw>(mut law: L, sc: &Scenario) -> u64 {
+    let inputs: Vec<ChainInput> = (0..2000).map(|k| chain_input(sc, k)).collect();
+    let mut sink = 0.0;
+    COUNT_HERE.with(|c| c.set(true));
+    let before = ALLOCS.load(Ordering::Relaxed);
+    law.start(&inputs[0]);
+    for (k, x) in inputs.iter().enumerate() {
+        if k == 1000 {
+            law.start(x);
+        }
+        if let Ok(cmd) = law.update(x, 1e-3) {
+            sink += cmd.tau[0];
+        }
+        sink += law.theta_hat_dot_norm();
+    }
+    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    COUNT_HERE.with(|c| c.set(false));
+    assert!(sink.is_finite() && sink != 0.0);
+    n
+}
+
+/// Bad input gives `NonFiniteInput` and leaves the law as a twin that never saw it.
+fn chain_bad_input<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
+    let mut twin = law.clone();
+    law.start(&chain_input(sc, 0));
+    twin.start(&chain_input(sc, 0));
+    let n = sc.n_joints();
+    for k in 0..300 {
+        let good = chain_input(sc, k);
+        let mut bad = good;
+        let v = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][k % 3];
+        match k % 4 {
+            0 => bad.q[k % n] = v,
+            1 => bad.qd[(k / 4) % n] = v,
+            2 => bad.t = v,
+            _ => bad.f_ext[k % 3] = v,
+        }
+        assert_eq!(
+            law.update(&bad, 1e-3).err(),
+            Some(ControlError::NonFiniteInput),
+            "{}: k={k}",
+            sc.name
+        );
+        let a = *law.update(&good, 1e-3).unwrap();
+        let b = *twin.update(&good, 1e-3).unwrap();
+        assert_eq!(a, b, "{}: state changed by bad input at k={k}", sc.name);
+    }
+}
+
+fn for_chain_laws(f: &mut dyn FnMut(&Scenario, ChainLaws)) {
+    for name in CHAIN_SCENARIOS {
+        let mut sc = common::scenario(name);
+        f(&sc, chain_law(&sc).unwrap().expect("a URDF scenario"));
+        if let shared::scenario::ControllerConfig::FlPd(_) = sc.controller {
+            // The degraded form runs another branch: count it too.
+            let text = std::fs::read_to_string(
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../scenarios")
+                    .join(format!("{name}.toml")),
+            )
+            .unwrap()
+            .replace("kind = \"fl-pd\"", "kind = \"fl-pd\"\ndegrade = \"no-inertia\"");
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+            sc = Scenario::from_toml_str(&text, name, Some(&dir)).unwrap();
+            f(&sc, chain_law(&sc).unwrap().unwrap());
+        }
+    }
+}
+
+#[test]
+fn no_chain_law_update_allocates() {
+    ARMED.store(true, Ordering::Relaxed);
+    for_chain_laws(&mut |sc, law| {
+        let n = match law {
+            ChainLaws::FlPd(l) => chain_allocs(l, sc),
+            ChainLaws::AdaptiveJoint(l) => chain_allocs(l, sc),
+        };
+        assert_eq!(n, 0, "{}: start()/update() allocated {n} times", sc.name);
+    });
+}
+
+#[test]
+fn chain_laws_refuse_non_finite_input_and_change_nothing() {
+    for_chain_laws(&mut |sc, law| match law {
+        ChainLaws::FlPd(l) => chain_bad_input(l, sc),
+        ChainLaws::AdaptiveJoint(l) => chain_bad_input(l, sc),
+    });
 }

@@ -97,8 +97,13 @@ pub fn run_metadata(
         key::MODE,
         if sc.run.lockstep { "lockstep" } else { "paced" }.into(),
     );
-    put(key::ROBOT, sc.robot.kind().as_str().to_string());
-    put(key::ROBOT_PARAMS, robot_params_json(&sc.robot));
+    put(key::ROBOT, sc.robot_name());
+    // A URDF robot's parameters are its file (by name; Θ is in the plant info).
+    let params = match &sc.urdf_file {
+        Some(f) => json!({"kind": "urdf", "urdf": f}).to_string(),
+        None => robot_params_json(&sc.robot),
+    };
+    put(key::ROBOT_PARAMS, params);
     put(key::Q0, json!(sc.q0).to_string());
     put(key::QD0, json!(sc.qd0).to_string());
     put(

@@ -76,8 +76,9 @@ impl Fallback {
         }
     }
 
-    pub fn limits(&self) -> &[f64; 4] {
-        &self.cfg.torque_limit
+    /// The per-joint |τ| limits (the seed robots' four).
+    pub fn limits(&self) -> [f64; 4] {
+        self.cfg.torque_limit.four()
     }
 
     pub fn in_fallback(&self) -> bool {
@@ -153,7 +154,7 @@ impl Fallback {
         let m = model.mass_matrix(q);
         Vec4::from_fn(|i, _| {
             let cap = SAFE_DAMPING_PER_PERIOD * m[(i, i)] / self.period_s;
-            self.cfg.damping[i].min(cap)
+            self.cfg.damping.as_slice()[i].min(cap)
         })
     }
 }
@@ -169,8 +170,8 @@ mod tests {
         FallbackConfig {
             hold_cycles: 5,
             safe: SafeTorque::GravityDamping,
-            damping: [damping; 4],
-            torque_limit: [100.0; 4],
+            damping: [damping; 4].into(),
+            torque_limit: shared::scenario::Joints::from([100.0; 4]),
         }
     }
 

@@ -15,16 +15,16 @@ use hilo_wire::WireError;
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4, NDOF};
+use shared::model::{Planar4, Quanser4, PLANAR4_NP, PLANAR4_TD, QUANSER4_NP, QUANSER4_TD};
 use shared::params::RobotParams;
 use shared::report::{write_json, PlantReport};
 use shared::scenario::Scenario;
 use shared::signals;
 use shared::wait::SpinBudget;
 
-use crate::external_force::{joint_torque, ForceProfile};
-use crate::fallback::{validate, Applied, Fallback, Fault};
-use crate::integrator::rk4_substeps;
+use crate::external_force::ForceProfile;
+use crate::fallback::Fault;
+use crate::physics::{ChainPhysics, Outcome, Physics, SeedPhysics};
 use crate::tap::{Tap, TapStats};
 
 /// A wake-up this late is a stall of the machine, not scheduling noise.
@@ -64,9 +64,19 @@ pub fn run(args: &LiveArgs) -> Result<()> {
         }
     }
     signals::install();
+    if let Some(model) = &scenario.urdf {
+        let phys = ChainPhysics::new(model.as_ref().clone(), &scenario);
+        return run_with(phys, &scenario, args);
+    }
     match scenario.robot.clone() {
-        RobotParams::Planar4(p) => run_with(Planar4::new(p), &scenario, args),
-        RobotParams::Quanser4(p) => run_with(Quanser4::new(p), &scenario, args),
+        RobotParams::Planar4(p) => {
+            let m = SeedPhysics::<_, PLANAR4_TD, PLANAR4_NP>::new(Planar4::new(p), &scenario);
+            run_with(m, &scenario, args)
+        }
+        RobotParams::Quanser4(p) => {
+            let m = SeedPhysics::<_, QUANSER4_TD, QUANSER4_NP>::new(Quanser4::new(p), &scenario);
+            run_with(m, &scenario, args)
+        }
     }
 }
 
@@ -163,23 +173,15 @@ impl Plan {
 }
 
 /// The latched description of this run for late joiners (monitor, controller).
-fn plant_info<R, const TD: usize, const NP: usize>(
-    model: &R,
-    sc: &Scenario,
-    plan: &Plan,
-    run_id: u64,
-) -> PlantInfoMsg
-where
-    R: RobotModel<TD, NP>,
-{
+fn plant_info<P: Physics>(model: &P, sc: &Scenario, plan: &Plan, run_id: u64) -> PlantInfoMsg {
     let mut info = PlantInfoMsg::zeroed();
     info.run_id = run_id;
     info.start_ns = run_id;
     put_str(&mut info.robot, model.name());
     put_str(&mut info.scenario, &sc.name);
-    info.set_theta(model.theta().as_slice());
-    info.task_dim = TD as u32;
-    info.n_joints = NDOF as u32;
+    info.set_theta(&model.theta());
+    info.task_dim = model.task_dim() as u32;
+    info.n_joints = model.n() as u32;
     info.rate_hz = sc.run.rate_hz;
     info.dt = plan.dt;
     info.substeps = sc.run.substeps;
@@ -188,14 +190,7 @@ where
     info
 }
 
-fn run_with<R, const TD: usize, const NP: usize>(
-    model: R,
-    sc: &Scenario,
-    args: &LiveArgs,
-) -> Result<()>
-where
-    R: RobotModel<TD, NP>,
-{
+fn run_with<P: Physics>(model: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
     let common = &args.common;
     let sess = Session::join(&common.session, "plant")?;
     let ports = open_ports(&sess, common.wait, common.spin_budget_ns()?)?;
@@ -218,8 +213,9 @@ where
 }
 
 /// One plant run: everything the cycle loop touches, allocated before the first cycle.
-struct Plant<'a, R, const TD: usize, const NP: usize> {
-    model: R,
+struct Plant<'a, P> {
+    /// The robot: its state, fallback and integrator.
+    model: P,
     sc: &'a Scenario,
     plan: Plan,
     sess: Session,
@@ -230,12 +226,7 @@ struct Plant<'a, R, const TD: usize, const NP: usize> {
     state: StateMsg,
     /// Where received torques land (their valid part).
     rx: TorqueMsg,
-    q: Vec4,
-    qd: Vec4,
-    /// The torque integrated over the last interval (the next state's `tau_applied`).
-    tau_prev: Vec4,
     flags_now: u32,
-    fb: Fallback,
     force: ForceProfile,
     h: Hists,
     c: Counters,
@@ -252,12 +243,9 @@ struct Plant<'a, R, const TD: usize, const NP: usize> {
     bad_joints_logged: bool,
 }
 
-impl<'a, R, const TD: usize, const NP: usize> Plant<'a, R, TD, NP>
-where
-    R: RobotModel<TD, NP>,
-{
+impl<'a, P: Physics> Plant<'a, P> {
     fn new(
-        model: R,
+        model: P,
         sc: &'a Scenario,
         plan: Plan,
         sess: Session,
@@ -266,16 +254,12 @@ where
         run_id: u64,
     ) -> Self {
         let now = now_ns();
-        let mut state = StateMsg::with_joints(NDOF);
+        let mut state = StateMsg::with_joints(model.n());
         state.run_id = run_id;
         Plant {
             cycle: PlantCycle::new(run_id, plan.lockstep, PlantTiming::default(), now),
             flags_now: if plan.lockstep { flags::LOCKSTEP } else { 0 },
-            fb: Fallback::new(sc.fallback.clone(), plan.dt),
             force: ForceProfile::new(&sc.external_force),
-            q: Vec4::from(sc.q0),
-            qd: Vec4::from(sc.qd0),
-            tau_prev: Vec4::zeros(),
             model,
             sc,
             plan,
@@ -367,11 +351,7 @@ where
         s.seq = seq;
         s.t_sim = seq as f64 * self.plan.dt;
         s.t_tick_ns = t_k;
-        s.set_joints(
-            self.q.as_slice(),
-            self.qd.as_slice(),
-            self.tau_prev.as_slice(),
-        );
+        s.set_joints(self.model.q(), self.model.qd(), self.model.tau_prev());
         let f_ext = self.force.at(s.t_sim);
         s.f_ext = f_ext;
         s.flags = self.flags_now;
@@ -493,7 +473,7 @@ where
     /// End the open cycle: hand the monitors its state and answer, validate the answer
     /// (or report it missing: the fallback's turn), open the next cycle. Returns the
     /// closed cycle's seq and what the fallback policy gets.
-    fn close_cycle(&mut self) -> (u64, std::result::Result<Vec4, Fault>) {
+    fn close_cycle(&mut self) -> (u64, std::result::Result<(), Fault>) {
         let seq = self.cycle.seq();
         // The monitors get the state as it was answered (not its re-sends), then the
         // torque that answered it.
@@ -533,15 +513,16 @@ where
 
     /// The answer's τ against the policy; a torque for another joint count is refused
     /// like a non-finite one (the fallback holds) and named once on stderr.
-    fn validate(&mut self, t: &TorqueMsg) -> std::result::Result<Vec4, Fault> {
-        let v = match <&[f64; NDOF]>::try_from(t.tau()) {
-            Ok(tau) => validate(tau, self.fb.limits()),
-            Err(_) => {
+    fn validate(&mut self, t: &TorqueMsg) -> std::result::Result<(), Fault> {
+        let n = self.model.n();
+        let v = match t.tau() {
+            tau if tau.len() == n => self.model.check(tau),
+            _ => {
                 if !self.bad_joints_logged {
                     let e = WireError::JointCount {
                         service: "torque",
                         role: "plant",
-                        expected: NDOF,
+                        expected: n,
                         got: t.n(),
                     };
                     eprintln!("plant: {e}; the torque is refused");
@@ -558,12 +539,13 @@ where
     }
 
     /// Fallback policy, then integrate over [t_k, t_{k+1}).
-    fn integrate(&mut self, seq: u64, input: std::result::Result<Vec4, Fault>, f_ext: &[f64; 3]) {
-        let Applied {
-            tau,
+    fn integrate(&mut self, seq: u64, input: std::result::Result<(), Fault>, f_ext: &[f64; 3]) {
+        let Outcome {
             fallback,
             safe_mode,
-        } = self.fb.apply(input, &self.model, &self.q, &self.qd);
+        } = self
+            .model
+            .advance(input, f_ext, self.plan.dt, self.plan.substeps);
         self.log_fallback(seq, fallback, input);
         self.flags_now = if self.plan.lockstep {
             flags::LOCKSTEP
@@ -571,23 +553,10 @@ where
             0
         } | if fallback { flags::FALLBACK } else { 0 }
             | if safe_mode { flags::SAFE_MODE } else { 0 };
-        // The controller's torque passed validation; the environment's Jᵀ f is physics.
-        let tau_total = tau + joint_torque(&self.model, &self.q, f_ext);
-        let (qn, qdn) = rk4_substeps(
-            &self.model,
-            &self.q,
-            &self.qd,
-            &tau_total,
-            self.plan.dt,
-            self.plan.substeps,
-        );
-        self.q = qn;
-        self.qd = qdn;
-        self.tau_prev = tau;
         self.c.cycles += 1;
     }
 
-    fn log_fallback(&mut self, seq: u64, fallback: bool, input: std::result::Result<Vec4, Fault>) {
+    fn log_fallback(&mut self, seq: u64, fallback: bool, input: std::result::Result<(), Fault>) {
         if fallback {
             self.c.fallback += 1;
             if !self.in_fallback_logged {
@@ -620,11 +589,7 @@ where
         let s = &mut self.state;
         s.seq = seq;
         s.t_sim = seq as f64 * self.plan.dt;
-        s.set_joints(
-            self.q.as_slice(),
-            self.qd.as_slice(),
-            self.tau_prev.as_slice(),
-        );
+        s.set_joints(self.model.q(), self.model.qd(), self.model.tau_prev());
         s.flags = self.flags_now | flags::FINAL;
         s.prev_round_trip_ns = self.prev_rtt;
         let _ = self.send_state();
@@ -660,8 +625,8 @@ where
             } else {
                 0.0
             },
-            final_q: self.q.into(),
-            final_qd: self.qd.into(),
+            final_q: first_four(self.model.q()),
+            final_qd: first_four(self.model.qd()),
             round_trip_ns: h.round_trip.summary(),
             transport_out_ns: h.transport_out.summary(),
             compute_ns: h.compute.summary(),
@@ -737,4 +702,10 @@ fn fill_stats(m: &mut StatsMsg, h: &Hists, c: &Counters, now: u64) {
     m.hist[stat::WAKE_LATENCY] = h.wake.summary().into();
     m.hist[stat::PERIOD_JITTER] = h.jitter.summary().into();
     m.hist[stat::COMPUTE] = h.compute.summary().into();
+}
+
+/// The report's `final_q`/`final_qd` carry four joints (the seed robots'); a longer
+/// chain's are the first four, the rest is in the recording's last state.
+fn first_four(x: &[f64]) -> [f64; 4] {
+    std::array::from_fn(|i| x.get(i).copied().unwrap_or(f64::NAN))
 }

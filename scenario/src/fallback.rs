@@ -3,7 +3,7 @@
 use serde::Deserialize;
 
 use crate::check::{Check, Checked};
-use crate::values::per_joint;
+use crate::values::Joints;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -22,11 +22,10 @@ pub struct FallbackConfig {
     pub hold_cycles: u64,
     pub safe: SafeTorque,
     /// Joint damping of the safe torque, N·m·s/rad (one number or one per joint).
-    #[serde(deserialize_with = "per_joint")]
-    pub damping: [f64; 4],
-    /// Per-joint |τ| limit, N·m; a larger torque is rejected.
-    #[serde(deserialize_with = "per_joint")]
-    pub torque_limit: [f64; 4],
+    pub damping: Joints,
+    /// Per-joint |τ| limit, N·m; a larger torque is rejected. A URDF robot's effort
+    /// limits apply as well (the smaller of the two).
+    pub torque_limit: Joints,
 }
 
 impl Default for FallbackConfig {
@@ -34,15 +33,21 @@ impl Default for FallbackConfig {
         FallbackConfig {
             hold_cycles: 5,
             safe: SafeTorque::GravityDamping,
-            damping: [2.0; 4],
-            torque_limit: [10_000.0; 4],
+            damping: Joints::all(2.0),
+            torque_limit: Joints::all(10_000.0),
         }
     }
 }
 
 impl FallbackConfig {
+    /// Fix the per-joint lists to the robot's `n` joints.
+    pub fn size_for(&mut self, n: usize, c: &Check) -> Checked {
+        self.damping.size_for(n, "fallback.damping", c)?;
+        self.torque_limit.size_for(n, "fallback.torque_limit", c)
+    }
+
     pub fn validate(&self, c: &Check) -> Checked {
-        c.all_non_negative("fallback.damping", &self.damping)?;
-        c.all_positive("fallback.torque_limit", &self.torque_limit)
+        c.all_non_negative("fallback.damping", self.damping.as_slice())?;
+        c.all_positive("fallback.torque_limit", self.torque_limit.as_slice())
     }
 }

@@ -8,12 +8,13 @@ use serde::Deserialize;
 use crate::check::{Check, Checked};
 use crate::fallback::FallbackConfig;
 use crate::force::ExternalForceFile;
-use crate::law::{ControllerConfig, SubTask};
+use crate::law::{ControllerConfig, ControllerKind, SubTask};
 use crate::run::RunConfig;
 use crate::serde_error::{from_serde, TAGGED};
 use crate::trajectory::TrajectoryConfig;
-use crate::values::exactly;
+use crate::values::{joint_list, Joints};
 use hilo_model::error::{ConfigError, ParamsError};
+use hilo_model::rbd::Model as RbdModel;
 use hilo_model::model::{PLANAR4_NP, QUANSER4_NP};
 use hilo_model::params::{RobotKind, RobotParams};
 
@@ -56,6 +57,16 @@ pub struct RobotSection {
     /// first preset, `table-2.1` / `qarm`).
     #[serde(default)]
     pub params: Option<toml::Value>,
+    /// A URDF file (relative to the scenario file) instead of a seed robot: the chain
+    /// from its root to `tip` ([`hilo_model::urdf`]).
+    #[serde(default)]
+    pub urdf: Option<String>,
+    /// The chain's tip link (default: the URDF's only leaf).
+    #[serde(default)]
+    pub tip: Option<String>,
+    /// The loaded chain (set by [`ScenarioFile::validate_in`]).
+    #[serde(skip)]
+    pub model: Option<std::sync::Arc<RbdModel>>,
 }
 
 fn planar4() -> RobotKind {
@@ -67,6 +78,9 @@ impl Default for RobotSection {
         RobotSection {
             name: RobotKind::Planar4,
             params: None,
+            urdf: None,
+            tip: None,
+            model: None,
         }
     }
 }
@@ -74,10 +88,10 @@ impl Default for RobotSection {
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
-    #[serde(default, deserialize_with = "exactly")]
-    pub q: [f64; 4],
-    #[serde(default, deserialize_with = "exactly")]
-    pub qd: [f64; 4],
+    #[serde(default, deserialize_with = "joint_list")]
+    pub q: Joints,
+    #[serde(default, deserialize_with = "joint_list")]
+    pub qd: Joints,
 }
 
 /// Where the parameter count Θ of each robot comes from.
@@ -130,14 +144,71 @@ impl ScenarioFile {
     /// across sections (a law and its reference in the same space, on a robot that
     /// can do it).
     pub fn validate(&mut self, file: &str) -> Checked {
+        self.validate_in(file, None)
+    }
+
+    /// As [`Self::validate`], first loading `robot.urdf` (relative to `base_dir`) so
+    /// that every per-joint list is checked against the chain's joint count.
+    pub fn validate_in(&mut self, file: &str, base_dir: Option<&Path>) -> Checked {
         let c = Check { file };
+        self.load_urdf(&c, base_dir)?;
+        let n = self.n_joints();
         self.run.validate(&c)?;
-        c.all_finite("initial.q", &self.initial.q)?;
-        c.all_finite("initial.qd", &self.initial.qd)?;
-        self.controller.resolve(n_params(self.robot.name), &c)?;
+        self.initial.q.size_for(n, "initial.q", &c)?;
+        self.initial.qd.size_for(n, "initial.qd", &c)?;
+        c.all_finite("initial.q", self.initial.q.as_slice())?;
+        c.all_finite("initial.qd", self.initial.qd.as_slice())?;
+        self.controller.size_for(n, &c)?;
+        self.controller.resolve(self.n_params(), &c)?;
+        self.trajectory.size_for(n, &c)?;
         self.trajectory.validate(&c)?;
+        self.fallback.size_for(n, &c)?;
         self.fallback.validate(&c)?;
         self.check_combination(&c)
+    }
+
+    /// Joints of the scenario's robot (4 for the seed robots).
+    pub fn n_joints(&self) -> usize {
+        self.robot.model.as_ref().map_or(4, |m| m.nv())
+    }
+
+    /// Length of the robot's Θ (10 per body for a URDF chain).
+    pub fn n_params(&self) -> usize {
+        match &self.robot.model {
+            Some(m) => 10 * m.nv(),
+            None => n_params(self.robot.name),
+        }
+    }
+
+    /// `robot.urdf` and `robot.tip`: the chain, once (a URDF robot has no `name` or
+    /// `params`: its parameters are in the file).
+    fn load_urdf(&mut self, c: &Check, base_dir: Option<&Path>) -> Checked {
+        let Some(spec) = &self.robot.urdf else {
+            if self.robot.tip.is_some() {
+                return Err(c.err("robot.tip", "needs `robot.urdf` (a seed robot has no tip to choose)"));
+            }
+            return Ok(());
+        };
+        if self.robot.model.is_some() {
+            return Ok(());
+        }
+        if self.robot.params.is_some() {
+            return Err(c.err("robot.params", "a URDF robot's parameters are in its file: give `urdf` or `params`, not both"));
+        }
+        let path = match base_dir {
+            Some(dir) if Path::new(spec).is_relative() => dir.join(spec),
+            _ => PathBuf::from(spec),
+        };
+        let model = hilo_model::urdf::load_file(&path, self.robot.tip.as_deref()).map_err(|e| {
+            let field = match e {
+                hilo_model::urdf::UrdfError::NoSuchTip { .. }
+                | hilo_model::urdf::UrdfError::SeveralLeaves { .. } => "robot.tip",
+                _ => "robot.urdf",
+            };
+            c.err(field, e.to_string())
+        })?;
+        self.robot.model = Some(std::sync::Arc::new(model));
+        Ok(())
     }
 
     fn check_combination(&self, c: &Check) -> Checked {
@@ -161,7 +232,16 @@ impl ScenarioFile {
                 ));
             }
         }
-        if kind.is_task_space() && self.robot.name != RobotKind::Planar4 {
+        if self.robot.model.is_some() && !matches!(kind, ControllerKind::FlPd | ControllerKind::AdaptiveJoint | ControllerKind::Command) {
+            return Err(c.err(
+                "controller.kind",
+                format!(
+                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint or an external command do)",
+                    kind.as_str()
+                ),
+            ));
+        }
+        if kind.is_task_space() && self.robot.model.is_none() && self.robot.name != RobotKind::Planar4 {
             // The Quanser arm is not redundant for a position task (docs/models.md).
             return Err(c.err(
                 "controller.kind",
@@ -286,7 +366,7 @@ mod tests {
         let ControllerConfig::FlPd(g) = f.controller else {
             panic!("{:?}", f.controller)
         };
-        assert_eq!((g.kp, g.kd), ([50.0; 4], [20.0; 4]));
+        assert_eq!((g.kp.four(), g.kd.four()), ([50.0; 4], [20.0; 4]));
     }
 
     #[test]

@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 use crate::adaptation::{AdaptationConfig, AdaptationFields};
 use crate::check::{Check, Checked};
-use crate::values::per_joint;
+use crate::values::{per_joint, Joints};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControllerKind {
@@ -87,11 +87,14 @@ fn some_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 4
     crate::values::exactly(d).map(Some)
 }
 
-fn gains_100() -> [f64; 4] {
-    [100.0; 4]
-}
 fn gains_20() -> [f64; 4] {
     [20.0; 4]
+}
+fn joints_100() -> Joints {
+    Joints::all(100.0)
+}
+fn joints_20() -> Joints {
+    Joints::all(20.0)
 }
 fn lambda_5() -> f64 {
     5.0
@@ -101,10 +104,10 @@ fn lambda_5() -> f64 {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlPdConfig {
-    #[serde(default = "gains_100", deserialize_with = "per_joint")]
-    pub kp: [f64; 4],
-    #[serde(default = "gains_20", deserialize_with = "per_joint")]
-    pub kd: [f64; 4],
+    #[serde(default = "joints_100")]
+    pub kp: Joints,
+    #[serde(default = "joints_20")]
+    pub kd: Joints,
     /// `degrade = "no-inertia"` (absent: the full law), for degraded-law checks.
     #[serde(default)]
     degrade: Option<DegradeKind>,
@@ -113,8 +116,8 @@ pub struct FlPdConfig {
 impl Default for FlPdConfig {
     fn default() -> Self {
         FlPdConfig {
-            kp: gains_100(),
-            kd: gains_20(),
+            kp: joints_100(),
+            kd: joints_20(),
             degrade: None,
         }
     }
@@ -199,10 +202,10 @@ enum ImpedanceFormKind {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveJointConfig {
-    #[serde(default = "gains_100", deserialize_with = "per_joint")]
-    pub kp: [f64; 4],
-    #[serde(default = "gains_20", deserialize_with = "per_joint")]
-    pub kd: [f64; 4],
+    #[serde(default = "joints_100")]
+    pub kp: Joints,
+    #[serde(default = "joints_20")]
+    pub kd: Joints,
     #[serde(default)]
     gamma: Option<crate::values::Values>,
     #[serde(default)]
@@ -440,16 +443,27 @@ impl ControllerConfig {
         }
     }
 
+    /// The joint-space laws' gains fixed to the robot's `n` joints.
+    pub fn size_for(&mut self, n: usize, c: &Check) -> Checked {
+        let (kp, kd) = match self {
+            ControllerConfig::FlPd(g) => (&mut g.kp, &mut g.kd),
+            ControllerConfig::AdaptiveJoint(a) => (&mut a.kp, &mut a.kd),
+            _ => return Ok(()),
+        };
+        kp.size_for(n, "controller.kp", c)?;
+        kd.size_for(n, "controller.kd", c)
+    }
+
     /// Range checks, then Γ and Θ̂(0) sized for a robot with `n_params` parameters.
     pub fn resolve(&mut self, n_params: usize, c: &Check) -> Checked {
         match self {
             ControllerConfig::FlPd(g) => {
-                c.gains("controller.kp", &g.kp)?;
-                c.gains("controller.kd", &g.kd)
+                c.gains("controller.kp", g.kp.as_slice())?;
+                c.gains("controller.kd", g.kd.as_slice())
             }
             ControllerConfig::AdaptiveJoint(a) => {
-                c.gains("controller.kp", &a.kp)?;
-                c.gains("controller.kd", &a.kd)?;
+                c.gains("controller.kp", a.kp.as_slice())?;
+                c.gains("controller.kd", a.kd.as_slice())?;
                 let fields = AdaptationFields {
                     gamma: a.gamma.as_ref(),
                     theta_hat0: a.theta_hat0.as_ref(),

@@ -4,7 +4,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use serde::Deserialize;
 
-use crate::values::exactly;
+use crate::values::{exactly, joint_list, Joints};
 
 use crate::check::{Check, Checked};
 
@@ -13,10 +13,10 @@ use crate::check::{Check, Checked};
 pub enum TrajectoryConfig {
     /// `q_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)` (seed eqs. 7, 12).
     JointCosine {
-        offset: [f64; 4],
-        amplitude: [f64; 4],
-        omega: [f64; 4],
-        phase: [f64; 4],
+        offset: Joints,
+        amplitude: Joints,
+        omega: Joints,
+        phase: Joints,
     },
     /// Hold the initial configuration.
     #[default]
@@ -41,14 +41,14 @@ pub enum TrajectoryConfig {
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 enum TrajectoryFile {
     JointCosine {
-        #[serde(deserialize_with = "exactly")]
-        offset: [f64; 4],
-        #[serde(default, deserialize_with = "exactly")]
-        amplitude: [f64; 4],
-        #[serde(default, deserialize_with = "exactly")]
-        omega: [f64; 4],
-        #[serde(default, deserialize_with = "exactly")]
-        phase: [f64; 4],
+        #[serde(deserialize_with = "joint_list")]
+        offset: Joints,
+        #[serde(default, deserialize_with = "joint_list")]
+        amplitude: Joints,
+        #[serde(default, deserialize_with = "joint_list")]
+        omega: Joints,
+        #[serde(default, deserialize_with = "joint_list")]
+        phase: Joints,
     },
     Hold {},
     TaskType1 {
@@ -166,6 +166,23 @@ impl TrajectoryConfig {
         }
     }
 
+    /// A joint-space trajectory's lists fixed to the robot's `n` joints.
+    pub fn size_for(&mut self, n: usize, c: &Check) -> Checked {
+        if let TrajectoryConfig::JointCosine {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        } = self
+        {
+            offset.size_for(n, "trajectory.offset", c)?;
+            amplitude.size_for(n, "trajectory.amplitude", c)?;
+            omega.size_for(n, "trajectory.omega", c)?;
+            phase.size_for(n, "trajectory.phase", c)?;
+        }
+        Ok(())
+    }
+
     pub fn validate(&self, c: &Check) -> Checked {
         let f = |k: &str| format!("trajectory.{k}");
         match self {
@@ -175,10 +192,10 @@ impl TrajectoryConfig {
                 omega,
                 phase,
             } => {
-                c.all_finite(&f("offset"), offset)?;
-                c.all_finite(&f("amplitude"), amplitude)?;
-                c.all_finite(&f("omega"), omega)?;
-                c.all_finite(&f("phase"), phase)
+                c.all_finite(&f("offset"), offset.as_slice())?;
+                c.all_finite(&f("amplitude"), amplitude.as_slice())?;
+                c.all_finite(&f("omega"), omega.as_slice())?;
+                c.all_finite(&f("phase"), phase.as_slice())
             }
             TrajectoryConfig::Hold => Ok(()),
             TrajectoryConfig::TaskCosine {

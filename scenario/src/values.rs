@@ -163,3 +163,143 @@ pub fn exactly<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; 
 pub fn per_joint<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
     PerJoint::<N>::deserialize(d).map(|p| p.0)
 }
+
+/// Most joints a scenario can describe (the messages' limit, `rbd::MAX_DOF`).
+pub const MAX_JOINTS: usize = hilo_model::rbd::MAX_DOF;
+
+/// A per-joint setting for a robot whose joint count the schema does not know yet
+/// (a URDF's n comes from the file): one number for every joint, or a list of up to
+/// [`MAX_JOINTS`]. [`Joints::size_for`] fixes it to the robot's n once that is known;
+/// from then on it is exactly n numbers. `Copy`, no heap: the plant and the laws keep
+/// it by value.
+#[derive(Clone, Copy, PartialEq)]
+pub struct Joints {
+    /// One number given for every joint (not yet sized).
+    broadcast: bool,
+    len: usize,
+    /// The list's length as written (it may exceed the capacity).
+    written: usize,
+    v: [f64; MAX_JOINTS],
+}
+
+impl Joints {
+    /// `x` for every joint (sized by [`Self::size_for`]).
+    pub const fn all(x: f64) -> Joints {
+        let mut v = [0.0; MAX_JOINTS];
+        v[0] = x;
+        Joints {
+            broadcast: true,
+            len: 1,
+            written: 1,
+            v,
+        }
+    }
+    /// Exactly these values.
+    pub fn from_slice(xs: &[f64]) -> Joints {
+        let mut v = [0.0; MAX_JOINTS];
+        v[..xs.len()].copy_from_slice(xs);
+        Joints {
+            broadcast: false,
+            len: xs.len(),
+            written: xs.len(),
+            v,
+        }
+    }
+    /// The values (after [`Self::size_for`]: one per joint).
+    pub fn as_slice(&self) -> &[f64] {
+        &self.v[..self.len]
+    }
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// The seed robots' view. Their scenarios are sized for 4 joints by validation,
+    /// so this is those four numbers.
+    pub fn four(&self) -> [f64; 4] {
+        debug_assert!(self.len == 4 || self.broadcast, "sized for {}", self.len);
+        if self.broadcast {
+            [self.v[0]; 4]
+        } else {
+            [self.v[0], self.v[1], self.v[2], self.v[3]]
+        }
+    }
+    /// Fix to `n` joints: a single number is repeated; a list must have `n` entries.
+    pub fn size_for(&mut self, n: usize, field: &str, c: &crate::check::Check) -> crate::check::Checked {
+        if self.broadcast {
+            let x = self.v[0];
+            self.v[..n].fill(x);
+            self.len = n;
+            self.written = n;
+            self.broadcast = false;
+            return Ok(());
+        }
+        if self.written != n {
+            return Err(c.err(
+                field,
+                format!("expected {n} values, found {}", self.written),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Debug for Joints {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.broadcast {
+            write!(f, "all({})", self.v[0])
+        } else {
+            self.as_slice().fmt(f)
+        }
+    }
+}
+
+impl Default for Joints {
+    fn default() -> Self {
+        Joints::all(0.0)
+    }
+}
+
+impl From<[f64; 4]> for Joints {
+    fn from(v: [f64; 4]) -> Self {
+        Joints::from_slice(&v)
+    }
+}
+
+impl serde::Serialize for Joints {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.as_slice().serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Joints {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(NumbersVisitor::<Self>::new(None, true))
+    }
+}
+
+impl FromNumbers for Joints {
+    fn from_scalar(x: f64) -> Self {
+        Joints::all(x)
+    }
+    fn from_list(v: Vec<f64>) -> Self {
+        // A longer list keeps its first MAX_JOINTS numbers and its written length,
+        // which `size_for` reports against the robot's n (never more than MAX_JOINTS).
+        let mut j = Joints::from_slice(&v[..v.len().min(MAX_JOINTS)]);
+        j.written = v.len();
+        j
+    }
+}
+
+/// Joints given only as a list (`[initial] q`: no broadcast).
+pub fn joint_list<'de, D: Deserializer<'de>>(d: D) -> Result<Joints, D::Error> {
+    d.deserialize_any(NumbersVisitor::<Joints>::new(None, false))
+}
+
+impl std::ops::Deref for Joints {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        self.as_slice()
+    }
+}

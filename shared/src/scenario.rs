@@ -5,8 +5,12 @@
 
 use std::path::Path;
 
+use std::sync::Arc;
+
 use crate::error::Result;
 use crate::params::RobotParams;
+use hilo_model::rbd::Model as RbdModel;
+pub use hilo_scenario::values::Joints;
 use hilo_scenario::file::ScenarioFile;
 
 pub use hilo_scenario::adaptation::{AdaptationConfig, ThetaHat0};
@@ -32,10 +36,17 @@ pub struct Scenario {
     /// Where it came from (a path, or `<built-in fl-pd>`).
     pub file: String,
     pub description: String,
+    /// The seed robot's parameters (unused when [`Self::urdf`] is set).
     pub robot: RobotParams,
+    /// `[robot] urdf = …`: the chain loaded from a URDF file; the plant and the laws
+    /// then run the generic n-joint algorithms (`hilo_model::rbd`).
+    pub urdf: Option<Arc<RbdModel>>,
+    /// The URDF file as the scenario names it (resolved against the scenario's folder).
+    pub urdf_file: Option<String>,
     pub run: RunConfig,
-    pub q0: [f64; 4],
-    pub qd0: [f64; 4],
+    /// One entry per joint (4 for the seed robots, n for a URDF robot).
+    pub q0: Joints,
+    pub qd0: Joints,
     pub controller: ControllerConfig,
     pub trajectory: TrajectoryConfig,
     pub external_force: ExternalForce,
@@ -45,6 +56,20 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Joints of the robot: 4 for the seed robots, the chain's n for a URDF.
+    pub fn n_joints(&self) -> usize {
+        self.urdf.as_ref().map_or(4, |m| m.nv())
+    }
+
+    /// The robot's name as messages and summaries carry it: the seed robot's kind, or
+    /// the URDF's robot name.
+    pub fn robot_name(&self) -> String {
+        match &self.urdf {
+            Some(m) => m.name.clone(),
+            None => self.robot.kind().as_str().to_string(),
+        }
+    }
+
     /// The built-in default scenario (`scenarios/fl-pd.toml`).
     pub fn default_scenario() -> Scenario {
         Scenario::from_toml_str(DEFAULT_SCENARIO_TOML, "<built-in fl-pd>", None)
@@ -66,7 +91,7 @@ impl Scenario {
     /// Parse scenario text. `base_dir` resolves relative parameter and CSV paths.
     pub fn from_toml_str(text: &str, file: &str, base_dir: Option<&Path>) -> Result<Scenario> {
         let mut f = ScenarioFile::parse(text, file)?;
-        f.validate(file)?;
+        f.validate_in(file, base_dir)?;
         let robot = f.robot_params(file, base_dir)?;
         let check = hilo_scenario::check::Check { file };
         let external_force = f.external_force.resolve(&check, base_dir)?;
@@ -85,6 +110,8 @@ impl Scenario {
             file: file.to_string(),
             description: f.description,
             robot,
+            urdf: f.robot.model.clone(),
+            urdf_file: f.robot.urdf.clone(),
             run: f.run,
             q0: f.initial.q,
             qd0: f.initial.qd,

@@ -154,7 +154,7 @@ pub fn compare(
     ReplayReport {
         recording: input.file.clone(),
         scenario: sc.file.clone(),
-        robot: sc.robot.kind().as_str().to_string(),
+        robot: sc.robot_name(),
         controller: controller.describe(),
         recorded_git_commit: input.get(monitor::meta::key::GIT_COMMIT).to_string(),
         git_commit: monitor::meta::GIT_COMMIT.to_string(),

@@ -240,7 +240,7 @@ impl ReplayScenario {
         let mut sc = Scenario::from_toml_str(&text, &label, base.as_deref())
             .map_err(ReplayError::Scenario)?;
         sc.run.lockstep = true;
-        let wanted = sc.robot.kind().as_str().to_string();
+        let wanted = sc.robot_name();
         let recorded = input.get(key::ROBOT).to_string();
         if wanted != recorded {
             return Err(ReplayError::OtherRobot {

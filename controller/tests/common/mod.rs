@@ -52,8 +52,8 @@ impl LawVisitor for Run {
         let sc = &self.sc;
         let dt = sc.run.dt();
         let n = sc.run.cycles();
-        let mut q = Vec4::from(sc.q0);
-        let mut qd = Vec4::from(sc.qd0);
+        let mut q = Vec4::from(sc.q0.four());
+        let mut qd = Vec4::from(sc.qd0.four());
         let mut out = Sim::default();
         let win = (2.0 * sc.run.rate_hz) as u64;
         let (mut js, mut ts, mut cnt) = (0.0, 0.0, 0u64);

@@ -59,7 +59,7 @@ fn build(sc: &Scenario, g: &Gains) -> Result<(Planar4, PdGravity), String> {
         model: model.clone(),
         kp: g.kp,
         kd: g.kd,
-        reference: JointTrajectory::from_config(&sc.trajectory, sc.q0),
+        reference: JointTrajectory::from_config(&sc.trajectory, sc.q0.four()),
     };
     Ok((model, law))
 }

@@ -1,0 +1,78 @@
+//! A 7-joint URDF robot (the Panda) in the live loop: paced at 1 kHz and in lockstep,
+//! nothing lost or rejected, and the recording carries all seven joints.
+
+mod common;
+use common::*;
+use std::time::Duration;
+
+/// Runs the Panda fl-pd scenario for 1 s with `extra` flags, recording; returns the
+/// summary and the recorded messages' JSON by topic.
+fn panda_run(tag: &str, extra: &[&str]) -> (serde_json::Value, Vec<(String, serde_json::Value)>) {
+    let s = session(tag);
+    let dir = tmpdir(tag);
+    let (sum, rec) = (dir.join("summary.json"), dir.join("run.mcap"));
+    let (sum_s, rec_s) = (sum.display().to_string(), rec.display().to_string());
+    let scen = root().join("scenarios/panda-fl-pd.toml").display().to_string();
+    let mut args = vec![
+        "run",
+        &scen,
+        "--duration",
+        "1",
+        "--headless",
+        "--session",
+        &s,
+        "--summary",
+        &sum_s,
+        "--record",
+        &rec_s,
+    ];
+    args.extend_from_slice(extra);
+    let out = run(&args, Duration::from_secs(120));
+    remove_session_files(&s);
+    assert!(out.status.success(), "{}", describe(&out));
+    let v = summary(&sum);
+    let bytes = std::fs::read(&rec).unwrap();
+    let msgs = monitor::mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            (m.channel.topic.clone(), serde_json::from_slice(&m.data).unwrap())
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    (v, msgs)
+}
+
+fn check(mode: &str, v: &serde_json::Value, msgs: &[(String, serde_json::Value)]) {
+    assert_eq!(v["mode"], mode, "{v}");
+    assert_eq!(v["robot"], "panda", "{v}");
+    assert_eq!(v["cycles"], 1000, "{v}");
+    assert_eq!(v["lost_samples"], 0, "{v}");
+    assert_eq!(v["rejected_torques"], 0, "{v}");
+    let info: Vec<_> = msgs.iter().filter(|(t, _)| t == "/plant_info").collect();
+    assert_eq!(info.len(), 1);
+    assert_eq!(info[0].1["n_joints"], 7, "{}", info[0].1);
+    let states: Vec<_> = msgs.iter().filter(|(t, _)| t == "/state").collect();
+    assert_eq!(states.len(), 1001, "every state recorded (1000 cycles + the final one)");
+    for (_, s) in &states {
+        assert_eq!(s["q"].as_array().map(Vec::len), Some(7), "{s}");
+        assert_eq!(s["qd"].as_array().map(Vec::len), Some(7), "{s}");
+    }
+    let torques = msgs.iter().filter(|(t, _)| t == "/torque").count();
+    assert_eq!(torques, 1000);
+    for (_, t) in msgs.iter().filter(|(t, _)| t == "/torque") {
+        assert_eq!(t["tau"].as_array().map(Vec::len), Some(7), "{t}");
+    }
+    // The law tracks: fl-pd on the exact model keeps the error far below the motion
+    // (amplitudes 0.2–0.3 rad).
+    let rms = v["tracking"]["rms_joint_rad"].as_f64().unwrap();
+    assert!(rms < 1e-3, "joint RMS {rms}");
+}
+
+#[test]
+fn a_seven_joint_urdf_robot_runs_paced_at_1khz_and_in_lockstep_losing_nothing() {
+    let (v, msgs) = panda_run("urdf-paced", &[]);
+    check("paced", &v, &msgs);
+    let (v, msgs) = panda_run("urdf-lock", &["--lockstep"]);
+    check("lockstep", &v, &msgs);
+}
