@@ -69,6 +69,10 @@ fn run_text(tag: &str, text: &str) -> (Option<i32>, serde_json::Value, String) {
 /// `must_fail` (the figure the degradation is about, not an incidental one).
 fn check(name: &str, key: &str, value: &str, must_fail: &str) {
     let text = std::fs::read_to_string(root().join(format!("scenarios/{name}.toml"))).unwrap();
+    // The copy runs from a temporary folder: a URDF named relative to scenarios/ is
+    // named by its absolute path instead.
+    let models = root().join("models").display().to_string();
+    let text = text.replace("\"../models/", &format!("\"{models}/"));
     // Session names have at most 32 characters: a short tag.
     let short: String = name.chars().filter(|c| *c != '-').take(10).collect();
     let (code, good, out) = run_text(&format!("{short}-ok"), &text);
@@ -180,4 +184,29 @@ fn manipulability_fails_without_the_redundancy_term() {
         "0.0",
         "manipulability.mean_with_subtask",
     );
+}
+
+#[test]
+fn panda_fl_pd_fails_without_inertia_and_coriolis() {
+    check(
+        "panda-fl-pd",
+        "degrade",
+        "\"no-inertia\"",
+        "tracking.rms_joint_rad",
+    );
+}
+
+#[test]
+fn ur5_fl_pd_fails_without_inertia_and_coriolis() {
+    check(
+        "ur5-fl-pd",
+        "degrade",
+        "\"no-inertia\"",
+        "tracking.rms_joint_rad",
+    );
+}
+
+#[test]
+fn panda_adaptive_joint_fails_without_adaptation() {
+    check("panda-adaptive-joint", "gamma", "0.0", "tracking.rms_joint_rad");
 }

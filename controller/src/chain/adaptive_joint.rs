@@ -186,3 +186,51 @@ impl ChainLaw for AdaptiveJointN {
         self.rate_norm
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::scenario::TrajectoryConfig;
+
+    fn panda() -> Model {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/panda.urdf");
+        hilo_model::urdf::load_file(p, Some("panda_hand_tcp")).unwrap()
+    }
+
+    /// With Θ̂ = Θ the law's τ is `M q̈_r + C q̇_r + G + K_D s` (the reference torque of
+    /// the rbd crate, an independent recursion), and Θ̂ moves by Γ Yᵀ s.
+    #[test]
+    fn torque_is_the_reference_torque_plus_damping() {
+        let m = panda();
+        let n = m.nv();
+        let q0 = [0.1, -0.7, 0.2, -2.0, 0.3, 1.5, 0.6];
+        let ad = AdaptationConfig {
+            gamma: vec![0.5; 10 * n],
+            theta_hat0: ThetaHat0::Fraction(1.0),
+        };
+        let tr = ChainTrajectory::from_config(&TrajectoryConfig::Hold, &q0);
+        let (kp, kd) = ([100.0; 7], [20.0; 7]);
+        let mut law = AdaptiveJointN::new(m.clone(), &kp, &kd, &ad, tr);
+        let q = [0.15, -0.65, 0.25, -1.9, 0.35, 1.45, 0.65];
+        let qd = [0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1];
+        let x = ChainInput::new(0.0, &q, &qd, [0.0; 3]);
+        law.start(&x);
+        let tau = law.update(&x, 1e-3).unwrap().tau;
+        let lambda = 5.0;
+        let mut qr_d = [0.0; 7];
+        let mut qr_dd = [0.0; 7];
+        let mut s = [0.0; 7];
+        for i in 0..n {
+            qr_d[i] = lambda * (q0[i] - q[i]);
+            qr_dd[i] = -lambda * qd[i];
+            s[i] = qr_d[i] - qd[i];
+        }
+        let mut data = Data::new(&m);
+        let r = rbd::reference_torque(&m, &mut data, &q, &qd, &qr_d, &qr_dd).to_vec();
+        for i in 0..n {
+            let want = r[i] + 20.0 * s[i];
+            assert!((tau[i] - want).abs() < 1e-9 * (1.0 + want.abs()), "τ{i} {} vs {want}", tau[i]);
+        }
+        assert!(law.theta_hat_dot_norm() > 0.0);
+    }
+}
