@@ -208,5 +208,10 @@ fn ur5_fl_pd_fails_without_inertia_and_coriolis() {
 
 #[test]
 fn panda_adaptive_joint_fails_without_adaptation() {
-    check("panda-adaptive-joint", "gamma", "0.0", "tracking.rms_joint_rad");
+    check(
+        "panda-adaptive-joint",
+        "gamma",
+        "0.0",
+        "tracking.rms_joint_rad",
+    );
 }

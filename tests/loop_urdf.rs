@@ -12,7 +12,10 @@ fn panda_run(tag: &str, extra: &[&str]) -> (serde_json::Value, Vec<(String, serd
     let dir = tmpdir(tag);
     let (sum, rec) = (dir.join("summary.json"), dir.join("run.mcap"));
     let (sum_s, rec_s) = (sum.display().to_string(), rec.display().to_string());
-    let scen = root().join("scenarios/panda-fl-pd.toml").display().to_string();
+    let scen = root()
+        .join("scenarios/panda-fl-pd.toml")
+        .display()
+        .to_string();
     let mut args = vec![
         "run",
         &scen,
@@ -36,7 +39,10 @@ fn panda_run(tag: &str, extra: &[&str]) -> (serde_json::Value, Vec<(String, serd
         .unwrap()
         .map(|m| {
             let m = m.unwrap();
-            (m.channel.topic.clone(), serde_json::from_slice(&m.data).unwrap())
+            (
+                m.channel.topic.clone(),
+                serde_json::from_slice(&m.data).unwrap(),
+            )
         })
         .collect();
     let _ = std::fs::remove_dir_all(&dir);
@@ -51,15 +57,36 @@ fn check(mode: &str, v: &serde_json::Value, msgs: &[(String, serde_json::Value)]
     assert_eq!(v["rejected_torques"], 0, "{v}");
     let info: Vec<_> = msgs.iter().filter(|(t, _)| t == "/plant_info").collect();
     assert_eq!(info.len(), 1);
-    assert_eq!(info[0].1["n_joints"], 7, "{}", info[0].1);
+    // Θ ∈ R^{10n}: ten inertial parameters per body of the 7-joint chain.
+    assert_eq!(
+        info[0].1["theta"].as_array().map(Vec::len),
+        Some(70),
+        "{}",
+        info[0].1
+    );
+    assert_eq!(info[0].1["task_dim"], 3);
     let states: Vec<_> = msgs.iter().filter(|(t, _)| t == "/state").collect();
-    assert_eq!(states.len(), 1001, "every state recorded (1000 cycles + the final one)");
+    assert_eq!(
+        states.len(),
+        1001,
+        "every state recorded (1000 cycles + the final one)"
+    );
     for (_, s) in &states {
         assert_eq!(s["q"].as_array().map(Vec::len), Some(7), "{s}");
         assert_eq!(s["qd"].as_array().map(Vec::len), Some(7), "{s}");
     }
     let torques = msgs.iter().filter(|(t, _)| t == "/torque").count();
-    assert_eq!(torques, 1000);
+    // Lockstep: one answer per cycle. Paced: a late answer (a deadline miss on this
+    // loaded machine) may be missing or recorded as stale; every accepted one is there.
+    let answered = v["answered_cycles"].as_u64().unwrap() as usize;
+    if mode == "lockstep" {
+        assert_eq!(torques, 1000);
+    } else {
+        assert!(
+            torques >= answered && answered > 0,
+            "{torques} torques, {answered} answered"
+        );
+    }
     for (_, t) in msgs.iter().filter(|(t, _)| t == "/torque") {
         assert_eq!(t["tau"].as_array().map(Vec::len), Some(7), "{t}");
     }

@@ -38,7 +38,12 @@ fn state(q0: &[f64], k: u64) -> ([f64; 16], [f64; 16], f64) {
     (q, qd, t)
 }
 
-fn bench_chain<L: ChainLaw>(c: &mut BenchmarkGroup<'_, WallTime>, label: &str, mut law: L, q0: &[f64]) {
+fn bench_chain<L: ChainLaw>(
+    c: &mut BenchmarkGroup<'_, WallTime>,
+    label: &str,
+    mut law: L,
+    q0: &[f64],
+) {
     let n = q0.len();
     law.start(&ChainInput::new(0.0, q0, &[0.0; 16][..n], [0.0; 3]));
     let mut k = 0;
@@ -52,7 +57,12 @@ fn bench_chain<L: ChainLaw>(c: &mut BenchmarkGroup<'_, WallTime>, label: &str, m
     });
 }
 
-fn bench_closed<L: ControlLaw>(c: &mut BenchmarkGroup<'_, WallTime>, label: &str, mut law: L, q0: &[f64]) {
+fn bench_closed<L: ControlLaw>(
+    c: &mut BenchmarkGroup<'_, WallTime>,
+    label: &str,
+    mut law: L,
+    q0: &[f64],
+) {
     let v = |a: &[f64; 16]| Vec4::new(a[0], a[1], a[2], a[3]);
     law.start(&LawInput {
         t: 0.0,

@@ -12,8 +12,8 @@ use shared::scenario::{
 use hilo_model::rbd::Model;
 
 use crate::adaptive_joint::AdaptiveJoint;
-use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN};
 use crate::adaptive_task::AdaptiveTask;
+use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN};
 use crate::fl_pd::FlPd;
 use crate::impedance::Impedance;
 use crate::law::ControlLaw;

@@ -21,9 +21,9 @@ use shared::wait::SpinBudget;
 
 use crate::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
 use crate::chain::{ChainCommand, ChainInput, ChainLaw};
-use hilo_model::rbd::{self, Data, MAX_DOF};
 use crate::law::{Command, ControlError, ControlLaw, LawInput};
 use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
+use hilo_model::rbd::{self, Data, MAX_DOF};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -547,7 +547,12 @@ impl<L: ChainLaw> Chain<L> {
         Chain {
             data: Data::new(m),
             theta_true: m.parameters(),
-            input: ChainInput::new(0.0, &[0.0; MAX_DOF][..m.nv()], &[0.0; MAX_DOF][..m.nv()], [0.0; 3]),
+            input: ChainInput::new(
+                0.0,
+                &[0.0; MAX_DOF][..m.nv()],
+                &[0.0; MAX_DOF][..m.nv()],
+                [0.0; 3],
+            ),
             cmd: ChainCommand::default(),
             law,
         }
@@ -797,8 +802,7 @@ impl<P: Served> Controller<P> {
     fn publish_telemetry(&mut self, seq: u64, compute_ns: u64) {
         self.p.fill_telemetry(&mut self.tel, seq, compute_ns);
         let v = self.p.lyapunov(&self.theta_true);
-        self.lyapunov
-            .push(v, self.p.theta_hat(), &self.theta_true);
+        self.lyapunov.push(v, self.p.theta_hat(), &self.theta_true);
         let tel = &self.tel;
         let td = self.p.task_dim().min(3);
         let task_err = tel.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();

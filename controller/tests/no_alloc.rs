@@ -294,7 +294,10 @@ fn for_chain_laws(f: &mut dyn FnMut(&Scenario, ChainLaws)) {
                     .join(format!("{name}.toml")),
             )
             .unwrap()
-            .replace("kind = \"fl-pd\"", "kind = \"fl-pd\"\ndegrade = \"no-inertia\"");
+            .replace(
+                "kind = \"fl-pd\"",
+                "kind = \"fl-pd\"\ndegrade = \"no-inertia\"",
+            );
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
             sc = Scenario::from_toml_str(&text, name, Some(&dir)).unwrap();
             f(&sc, chain_law(&sc).unwrap().unwrap());

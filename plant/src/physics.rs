@@ -71,9 +71,7 @@ impl<R, const TD: usize, const NP: usize> SeedPhysics<R, TD, NP> {
     }
 }
 
-impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> Physics
-    for SeedPhysics<R, TD, NP>
-{
+impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> Physics for SeedPhysics<R, TD, NP> {
     fn name(&self) -> &str {
         self.model.name()
     }

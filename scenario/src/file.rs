@@ -14,9 +14,9 @@ use crate::serde_error::{from_serde, TAGGED};
 use crate::trajectory::TrajectoryConfig;
 use crate::values::{joint_list, Joints};
 use hilo_model::error::{ConfigError, ParamsError};
-use hilo_model::rbd::Model as RbdModel;
 use hilo_model::model::{PLANAR4_NP, QUANSER4_NP};
 use hilo_model::params::{RobotKind, RobotParams};
+use hilo_model::rbd::Model as RbdModel;
 
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -185,7 +185,10 @@ impl ScenarioFile {
     fn load_urdf(&mut self, c: &Check, base_dir: Option<&Path>) -> Checked {
         let Some(spec) = &self.robot.urdf else {
             if self.robot.tip.is_some() {
-                return Err(c.err("robot.tip", "needs `robot.urdf` (a seed robot has no tip to choose)"));
+                return Err(c.err(
+                    "robot.tip",
+                    "needs `robot.urdf` (a seed robot has no tip to choose)",
+                ));
             }
             return Ok(());
         };
@@ -193,7 +196,10 @@ impl ScenarioFile {
             return Ok(());
         }
         if self.robot.params.is_some() {
-            return Err(c.err("robot.params", "a URDF robot's parameters are in its file: give `urdf` or `params`, not both"));
+            return Err(c.err(
+                "robot.params",
+                "a URDF robot's parameters are in its file: give `urdf` or `params`, not both",
+            ));
         }
         let path = match base_dir {
             Some(dir) if Path::new(spec).is_relative() => dir.join(spec),
@@ -232,7 +238,12 @@ impl ScenarioFile {
                 ));
             }
         }
-        if self.robot.model.is_some() && !matches!(kind, ControllerKind::FlPd | ControllerKind::AdaptiveJoint | ControllerKind::Command) {
+        if self.robot.model.is_some()
+            && !matches!(
+                kind,
+                ControllerKind::FlPd | ControllerKind::AdaptiveJoint | ControllerKind::Command
+            )
+        {
             return Err(c.err(
                 "controller.kind",
                 format!(
@@ -241,7 +252,10 @@ impl ScenarioFile {
                 ),
             ));
         }
-        if kind.is_task_space() && self.robot.model.is_none() && self.robot.name != RobotKind::Planar4 {
+        if kind.is_task_space()
+            && self.robot.model.is_none()
+            && self.robot.name != RobotKind::Planar4
+        {
             // The Quanser arm is not redundant for a position task (docs/models.md).
             return Err(c.err(
                 "controller.kind",

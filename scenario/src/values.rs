@@ -226,7 +226,12 @@ impl Joints {
         }
     }
     /// Fix to `n` joints: a single number is repeated; a list must have `n` entries.
-    pub fn size_for(&mut self, n: usize, field: &str, c: &crate::check::Check) -> crate::check::Checked {
+    pub fn size_for(
+        &mut self,
+        n: usize,
+        field: &str,
+        c: &crate::check::Check,
+    ) -> crate::check::Checked {
         if self.broadcast {
             let x = self.v[0];
             self.v[..n].fill(x);

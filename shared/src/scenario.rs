@@ -10,8 +10,8 @@ use std::sync::Arc;
 use crate::error::Result;
 use crate::params::RobotParams;
 use hilo_model::rbd::Model as RbdModel;
-pub use hilo_scenario::values::Joints;
 use hilo_scenario::file::ScenarioFile;
+pub use hilo_scenario::values::Joints;
 
 pub use hilo_scenario::adaptation::{AdaptationConfig, ThetaHat0};
 pub use hilo_scenario::fallback::{FallbackConfig, SafeTorque};
@@ -255,7 +255,7 @@ mod tests {
             ),
             (
                 "[controller]\nkp = \"stiff\"",
-                "field `controller.kp`: expected a number or an array of 4 numbers, found string",
+                "field `controller.kp`: expected a number or an array of numbers, found string",
             ),
             (
                 "[controller]\nkind = \"adaptive-joint\"\nkd = [1, 1, true, 1]",
@@ -275,7 +275,29 @@ mod tests {
             ),
             (
                 "[trajectory]\nkind = \"joint-cosine\"\noffset = [0, 0, 0, 0]\nomega = 1",
-                "field `trajectory.omega`: expected an array of 4 numbers, found integer",
+                "field `trajectory.omega`: expected an array of numbers, found integer",
+            ),
+            ("[robot]\nurdf = \"nope.urdf\"", "bad.toml: field `robot.urdf`: nope.urdf: cannot read"),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"hand\"",
+                "field `robot.tip`: ../models/panda.urdf: tip link `hand` does not exist",
+            ),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"",
+                "field `robot.tip`: ../models/panda.urdf: the tree has several leaves",
+            ),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"panda_hand_tcp\"\n[initial]\nq = [0, 0, 0, 0]",
+                "field `initial.q`: expected 7 values, found 4",
+            ),
+            (
+                "[robot]\nurdf = \"../models/ur5.urdf\"\ntip = \"tool0\"\n[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 2]",
+                "field `controller.gamma`: expected 60 values",
+            ),
+            ("[robot]\ntip = \"x\"", "field `robot.tip`: needs `robot.urdf`"),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"panda_hand_tcp\"\n[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"point\"\nx = [1, 2]",
+                "field `controller.kind`: controller `impedance` does not run on a URDF robot",
             ),
             ("[run]\nsubsteps = -2", "field `run.substeps`: must be an integer ≥ 0, got -2"),
             ("[run]\nlockstep = 1", "field `run.lockstep`: expected true or false, found integer"),

@@ -126,7 +126,14 @@ impl ChainLaw for AdaptiveJointN {
             qr_dd[i] = d.qdd[i] + self.lambda[i] * ed;
             s[i] = qr_d[i] - x.qd[i];
         }
-        rbd::regressor(&self.model, &mut self.data, x.q(), x.qd(), &qr_d[..n], &qr_dd[..n]);
+        rbd::regressor(
+            &self.model,
+            &mut self.data,
+            x.q(),
+            x.qd(),
+            &qr_d[..n],
+            &qr_dd[..n],
+        );
         let y = &self.data.y;
         let mut tau = [0.0; MAX_DOF];
         for i in 0..n {
@@ -164,8 +171,7 @@ impl ChainLaw for AdaptiveJointN {
             return None;
         }
         let n = self.model.nv();
-        let kinetic =
-            rbd::kinetic_energy(&self.model, &mut self.data, &self.q_last[..n], &s[..n]);
+        let kinetic = rbd::kinetic_energy(&self.model, &mut self.data, &self.q_last[..n], &s[..n]);
         let mut v = kinetic;
         for k in 0..self.np {
             // Γ_k = 0 entries never change: a constant, and 1/Γ_k is infinite.
@@ -229,7 +235,11 @@ mod tests {
         let r = rbd::reference_torque(&m, &mut data, &q, &qd, &qr_d, &qr_dd).to_vec();
         for i in 0..n {
             let want = r[i] + 20.0 * s[i];
-            assert!((tau[i] - want).abs() < 1e-9 * (1.0 + want.abs()), "τ{i} {} vs {want}", tau[i]);
+            assert!(
+                (tau[i] - want).abs() < 1e-9 * (1.0 + want.abs()),
+                "τ{i} {} vs {want}",
+                tau[i]
+            );
         }
         assert!(law.theta_hat_dot_norm() > 0.0);
     }
