@@ -371,7 +371,11 @@ mod tests {
     #[test]
     fn an_empty_file_is_fl_pd_holding_on_planar4() {
         let f = parsed("").unwrap();
-        assert_eq!(f.controller, ControllerConfig::default());
+        // The default law, its per-joint gains sized for planar4's four joints.
+        let mut law = ControllerConfig::default();
+        law.size_for(4, &Check { file: "t.toml" }).unwrap();
+        law.resolve(PLANAR4_NP, &Check { file: "t.toml" }).unwrap();
+        assert_eq!(f.controller, law);
         assert_eq!(f.trajectory, TrajectoryConfig::Hold);
         assert_eq!(f.robot.name, RobotKind::Planar4);
         assert_eq!(f.run, RunConfig::default());
