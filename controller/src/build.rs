@@ -133,6 +133,9 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
 
 /// The n-joint laws a URDF robot runs (the variants are statically dispatched by
 /// whoever matches on them).
+// Both variants are large (each law owns its ~30 kB rbd workspace) and of similar size;
+// the value is built and moved once, at configure time.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum ChainLaws {
     FlPd(FlPdN),

@@ -8,6 +8,10 @@ use crate::values::{exactly, joint_list, Joints};
 
 use crate::check::{Check, Checked};
 
+// JointCosine holds four fixed-capacity per-joint lists (≈ 600 bytes): read once at
+// configure time and kept by value so the laws copy it without allocating; the size
+// difference to the other variants costs nothing that matters.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(from = "TrajectoryFile")]
 pub enum TrajectoryConfig {
@@ -37,6 +41,7 @@ pub enum TrajectoryConfig {
 }
 
 /// The table as written; `task-type1`/`task-type2` name the seed's curves.
+#[allow(clippy::large_enum_variant)] // as TrajectoryConfig: parsed once
 #[derive(Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 enum TrajectoryFile {

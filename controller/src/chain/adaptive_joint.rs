@@ -5,6 +5,9 @@
 //! `e = q_d − q`, `q̇_r = q̇_d + Λe`, `q̈_r = q̈_d + Λė`, `s = ė + Λe`, `Λ = K_D⁻¹K_P`,
 //! `τ = Y Θ̂ + K_D s`, `Θ̂̇ = Γ Yᵀ s` (explicit Euler over the states' measured `t`).
 
+// Index loops over the leading n joints mirror the subscripts of the formulas.
+#![allow(clippy::needless_range_loop)]
+
 use hilo_model::rbd::{self, Data, Model, MAX_DOF, MAX_PARAMS};
 use shared::scenario::{AdaptationConfig, ThetaHat0};
 

@@ -4,6 +4,9 @@
 //! factorisation of C, so this is the law exactly, without forming M or C).
 //! `degrade = "no-inertia"`: `τ = K_P e + K_D ė + G(q)`, as the 4-DOF law.
 
+// Index loops over the leading n joints mirror the subscripts of the formulas.
+#![allow(clippy::needless_range_loop)]
+
 use hilo_model::rbd::{self, Data, Model, MAX_DOF};
 use shared::scenario::FlPdForm;
 
