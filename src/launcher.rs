@@ -117,6 +117,7 @@ struct RunDir {
 
 impl RunDir {
     fn create(session: &str) -> Result<RunDir> {
+        remove_stale_run_dirs(session);
         let path = std::env::temp_dir().join(format!("hilo-{session}-{}", std::process::id()));
         std::fs::create_dir_all(&path).map_err(|e| HiloError::file(&path, "cannot create", e))?;
         Ok(RunDir { path })
@@ -126,6 +127,25 @@ impl RunDir {
     }
     fn log_of(&self, role: &str) -> PathBuf {
         self.join(&format!("{role}.log"))
+    }
+}
+
+/// A launcher killed by SIGKILL never drops its [`RunDir`]: the next run of the same
+/// session removes `hilo-<session>-<pid>` folders whose launcher is no longer alive.
+fn remove_stale_run_dirs(session: &str) {
+    let prefix = format!("hilo-{session}-");
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let is_pid = !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit());
+        if is_pid && !std::path::Path::new("/proc").join(pid).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
     }
 }
 
@@ -439,6 +459,25 @@ fn required_report<T: serde::de::DeserializeOwned + Default>(
     }
 }
 
+/// The controller's report. A command controller need not write one (`HILO_REPORT`
+/// is an offer): then the figures only it knows are absent, and the run's figures are
+/// the plant's (round trip, torque classification, final state).
+fn controller_report(role: &Proc, sc: &Scenario, ending: &mut Ending) -> ControllerReport {
+    if !matches!(
+        sc.controller,
+        shared::scenario::ControllerConfig::Command(_)
+    ) {
+        return required_report(role, ending);
+    }
+    role.read_report().unwrap_or_else(|e| {
+        eprintln!(
+            "hilo: the command controller wrote no report ({e}): its figures (tracking, estimates, \
+             compute time unless its torques carry the stamps) are absent; the plant's are complete"
+        );
+        ControllerReport::absent()
+    })
+}
+
 /// What the roles wrote at exit.
 struct Reports {
     plant: PlantReport,
@@ -448,10 +487,10 @@ struct Reports {
 
 /// The figures come from the roles' reports: a run whose plant or controller report
 /// cannot be read has no figures, and must not pass its [expect] table on zeros.
-fn read_reports(roles: &Roles, ending: &mut Ending) -> Reports {
+fn read_reports(roles: &Roles, sc: &Scenario, ending: &mut Ending) -> Reports {
     Reports {
         plant: required_report(roles.plant(), ending),
-        ctrl: required_report(roles.controller(), ending),
+        ctrl: controller_report(roles.controller(), sc, ending),
         // A monitor that was quit or killed leaves no report: its counts are only missing.
         mon: roles
             .monitor()
@@ -481,6 +520,20 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
         ));
     }
     let cfg = claim_session(&common.session)?;
+    let code = run_claimed(args, &sc, &common, &cfg);
+    // Nothing of a finished session stays behind, not even iceoryx2's management
+    // file: also when the run failed after its roles had started (an early `?`).
+    shared::leftovers::remove_if_unused(&common.session);
+    code
+}
+
+/// The run proper, in a claimed session: roles, supervision, reports, summary.
+fn run_claimed(
+    args: &RunArgs,
+    sc: &Scenario,
+    common: &CommonArgs,
+    cfg: &iceoryx2::config::Config,
+) -> Result<i32> {
     signals::install();
     let exe = std::env::current_exe()
         .map_err(|e| HiloError::file("/proc/self/exe", "cannot find own executable", e))?;
@@ -488,12 +541,12 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     // Without --headless the monitor shows the live view on this terminal (it falls
     // back to status lines itself when there is no TTY).
     let tui = !args.headless && !args.no_monitor && std::io::stdout().is_terminal();
-    let mut roles = start_roles(args, &sc, &common, &exe, &dir, tui)?;
+    let mut roles = start_roles(args, sc, common, &exe, &dir, tui)?;
     let t_start = Instant::now();
     let mut ending = supervise_roles(&mut roles);
     // Whatever happened, leave the session clean for the next run.
-    let _ = cleanup_dead_nodes(&cfg);
-    let reports = read_reports(&roles, &mut ending);
+    let _ = cleanup_dead_nodes(cfg);
+    let reports = read_reports(&roles, sc, &mut ending);
     if tui {
         for name in ["plant", "controller"] {
             if let Ok(text) = std::fs::read_to_string(dir.log_of(name)) {
@@ -503,10 +556,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     }
     drop(dir);
     let wall_s = t_start.elapsed().as_secs_f64();
-    let code = finish_run(args, &sc, &common, reports, wall_s, ending);
-    // Nothing of a finished session stays behind, not even iceoryx2's management file.
-    shared::leftovers::remove_if_unused(&common.session);
-    code
+    finish_run(args, sc, common, reports, wall_s, ending)
 }
 
 /// From the reports to the exit code: summary, comparison run, expectations, output.
@@ -668,7 +718,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 
     let path = dir.join("summary.json");
     let second = RunArgs {
         // Session names have at most 32 characters.
-        session: format!("{}-nosub", &session[..session.len().min(26)]),
+        session: shared::leftovers::comparison_session(session),
         no_subtask: true,
         summary: Some(path.clone()),
         record: None,
@@ -694,6 +744,9 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 
 fn print_summary(s: &RunSummary) {
     let p = &s.plant;
     let row = |name: &str, h: &shared::histogram::Summary| {
+        if h.count == 0 {
+            return println!("  {name:<16} –  (not measured)");
+        }
         println!(
             "  {name:<16} p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}  (n={})",
             fmt_ns(h.p50),
@@ -742,6 +795,9 @@ fn print_summary(s: &RunSummary) {
         "  tracking (last {:.1} s): joint RMS {} rad, max {} rad; task RMS {:.3e} m, final {:.3e} m",
         s.tracking.window_s, absent(s.tracking.rms_joint_rad), absent(s.tracking.max_joint_rad), s.tracking.rms_task_m, s.tracking.final_task_m
     );
+    if let Some(m) = s.tracking.rms_model_m {
+        println!("  reference model: RMS of X − X_m {m:.3e} m over the run");
+    }
     if !s.estimates.theta_hat_final.is_empty() {
         println!(
             "  estimates: mean ‖dΘ̂/dt‖ {:.3e} (first s) → {:.3e} (last s); ‖Θ̂ − Θ‖/‖Θ‖ {:.3} at the end",

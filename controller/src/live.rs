@@ -24,6 +24,8 @@ use crate::chain::{ChainCommand, ChainInput, ChainLaw};
 use crate::law::{Command, ControlError, ControlLaw, LawInput};
 use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
 use hilo_model::rbd::{self, Data, MAX_DOF};
+use crate::law::Tunable;
+use crate::tuning::{Tunables, Tuning};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -283,8 +285,15 @@ enum Next {
 
 /// Wait for the newest state sample, copied into `rx` (`last_rx`: when the last one
 /// came, 0 = never). `rx` is the caller's: no 464-byte message is built or moved per
-/// cycle on the way to the law.
-fn next_state(ports: &mut Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg) -> Result<Next> {
+/// cycle on the way to the law. `idle` runs now and then while no state comes (every
+/// 10 ms blocked, every 1024 spins): `hilo param` requests are served then too.
+fn next_state(
+    ports: &mut Ports,
+    sess: &Session,
+    last_rx: u64,
+    rx: &mut StateMsg,
+    idle: &mut dyn FnMut(),
+) -> Result<Next> {
     let mut spins: u32 = 0;
     let mut next_check = last_rx.saturating_add(PLANT_SILENT_NS);
     // Hybrid: when to wake (paced), and until when to spin before blocking.
@@ -347,6 +356,7 @@ fn next_state(ports: &mut Ports, sess: &Session, last_rx: u64, rx: &mut StateMsg
             }
         };
         if check_now {
+            idle();
             if signals::stop_requested() {
                 return Ok(Next::Stop);
             }
@@ -406,7 +416,8 @@ fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
         p.law_name(),
         p.robot_name()
     );
-    let mut c = Controller::new(p, sc, sess, ports);
+    let tuning = Tuning::new(&sess, &p)?;
+    let mut c = Controller::new(p, sc, sess, ports, tuning);
     let cpu = shared::cpu::CpuMeter::start();
     let outcome = c.serve(args);
     let mut report = c.report();
@@ -418,7 +429,7 @@ fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
 /// What the loop needs of the law it serves and of the model its telemetry uses.
 /// Two implementations, both statically dispatched: [`Seed`] (a 4-DOF closed-form
 /// model with a [`ControlLaw`]) and [`Chain`] (an n-joint [`ChainLaw`] on a URDF).
-trait Served {
+trait Served: Tunables {
     fn law_name(&self) -> &'static str;
     fn robot_name(&self) -> &str;
     fn n_joints(&self) -> usize;
@@ -531,6 +542,37 @@ where
     }
 }
 
+/// A seed law's tunable parameters are its own.
+impl<R, L: ControlLaw, const TD: usize, const NP: usize> Tunables for Seed<R, L, TD, NP> {
+    fn name(&self) -> &'static str {
+        self.law.name()
+    }
+    fn tunables(&self) -> &'static [Tunable] {
+        self.law.tunables()
+    }
+    fn param(&self, i: usize) -> f64 {
+        self.law.param(i)
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        self.law.set_param(i, v)
+    }
+}
+
+/// The n-joint chain laws declare no tunable parameters (yet): `hilo param list`
+/// says so.
+impl<L: ChainLaw> Tunables for Chain<L> {
+    fn name(&self) -> &'static str {
+        self.law.name()
+    }
+    fn tunables(&self) -> &'static [Tunable] {
+        &[]
+    }
+    fn param(&self, _i: usize) -> f64 {
+        f64::NAN
+    }
+    fn set_param(&mut self, _i: usize, _v: f64) {}
+}
+
 /// An n-joint law on a URDF chain, with a workspace of its own for the telemetry's
 /// kinematics (the tip position of q and of q_d, the manipulability).
 struct Chain<L> {
@@ -608,6 +650,8 @@ impl<L: ChainLaw> Served for Chain<L> {
         rbd::tip_jacobian(model, &mut self.data, self.input.q());
         let x = self.data.o_m_tip.p;
         tel.task_dim = 3;
+        // A chain law has no reference model of its own.
+        tel.x_m = [f64::NAN; 3];
         for i in 0..3 {
             tel.x[i] = x[i];
             tel.x_des[i] = xd[i];
@@ -649,6 +693,8 @@ struct Controller<P> {
     /// Control period, s (the law's `update` argument).
     period: f64,
     tel: TelemetryMsg,
+    /// The tunable parameters' server (`hilo param`).
+    tuning: Tuning,
     stats_msg: StatsMsg,
     cycles: u64,
     update_errors: u64,
@@ -656,12 +702,13 @@ struct Controller<P> {
 }
 
 impl<P: Served> Controller<P> {
-    fn new(p: P, sc: &Scenario, sess: Session, ports: Ports) -> Self {
+    fn new(p: P, sc: &Scenario, sess: Session, ports: Ports, tuning: Tuning) -> Self {
         let mut tel = TelemetryMsg::zeroed();
         tel.task_dim = p.task_dim() as u32;
         let theta_true = p.theta_true();
         Controller {
             p,
+            tuning,
             sess,
             ports,
             cycle: ControllerCycle::new(now_ns()),
@@ -685,7 +732,9 @@ impl<P: Served> Controller<P> {
         let mut last_rx: u64 = 0;
         let mut s = StateMsg::zeroed();
         loop {
-            match next_state(&mut self.ports, &self.sess, last_rx, &mut s)? {
+            let (law, tuning, cycles) = (&mut self.p, &mut self.tuning, self.cycles);
+            let mut idle = || tuning.poll(law, cycles);
+            match next_state(&mut self.ports, &self.sess, last_rx, &mut s, &mut idle)? {
                 Next::State => {}
                 Next::Stop => return Ok(()),
                 Next::PlantGone => {
@@ -791,16 +840,20 @@ impl<P: Served> Controller<P> {
         self.cycle.sent(&msg);
         self.cycles += 1;
         self.compute.record(c1 - c0);
+        self.tuning.computed(&self.p, s.seq, self.cycles);
         if ok {
             // Telemetry after the torque is out: never delays the plant.
             self.publish_telemetry(s.seq, c1 - c0);
         }
         self.send_stats_now_and_then(c1);
+        // Between two cycles: this one's torque is out, the next state not yet in.
+        self.tuning.poll(&mut self.p, self.cycles);
         Ok(())
     }
 
     fn publish_telemetry(&mut self, seq: u64, compute_ns: u64) {
         self.p.fill_telemetry(&mut self.tel, seq, compute_ns);
+        self.tuning.fill_telemetry(&self.p, &mut self.tel);
         let v = self.p.lyapunov(&self.theta_true);
         self.lyapunov.push(v, self.p.theta_hat(), &self.theta_true);
         let tel = &self.tel;
@@ -808,6 +861,11 @@ impl<P: Served> Controller<P> {
         let task_err = tel.task_err[..td].iter().map(|e| e * e).sum::<f64>().sqrt();
         let n = self.p.n_joints();
         self.tracking.push(&tel.joint_err[..n], task_err);
+        if tel.x_m[0].is_finite() {
+            // How far the tip is from the reference model it is made to follow.
+            let d = (0..td).map(|i| (tel.x[i] - tel.x_m[i]).powi(2)).sum::<f64>().sqrt();
+            self.tracking.push_model_err(d);
+        }
         self.means.push(
             self.p.t(),
             tel.theta_hat_dot_norm,
@@ -921,6 +979,7 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
         tel.x_des[i] = xd[i];
         tel.task_err[i] = xd[i] - xe[i];
     }
+    tel.x_m = law.reference_model_position().unwrap_or([f64::NAN; 3]);
     tel.manipulability = shared::model::manipulability(&model.jacobian(&x.q));
     tel.set_theta_hat(law.theta_hat());
     tel.theta_hat_dot_norm = law.theta_hat_dot_norm();

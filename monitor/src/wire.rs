@@ -6,7 +6,8 @@
 //! (draft 2020-12) so Foxglove and PlotJuggler show typed fields.
 //!
 //! JSON has no NaN/Inf: a non-finite float is written as `null` (serde_json's rule)
-//! and read back as NaN.
+//! and read back as NaN. Like hilo-wire's records, these are `#[serde(default)]`: a
+//! field added later reads as its default from older recordings.
 
 use hilo_wire::messages::{role, stat, StatsMsg};
 use serde::{Deserialize, Serialize};
@@ -17,6 +18,7 @@ pub use hilo_wire::record::{PlantInfoRec, StateRec, TelemetryRec, TorqueRec};
 
 /// The stats' histogram summaries by name (the `stat::*` indices).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct StatsHists {
     pub round_trip: Summary,
     pub transport_out: Summary,
@@ -26,7 +28,8 @@ pub struct StatsHists {
     pub compute: Summary,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct StatsRec {
     /// `plant` or `controller`.
     pub role: String,
@@ -66,7 +69,8 @@ impl From<&StatsMsg> for StatsRec {
 
 /// A hole in a recorded stream: the monitor lagged (its queue overflowed) or attached
 /// late; the samples `after_seq+1 ..= next_seq-1` of `stream` are not in the file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct GapRec {
     /// `state`, `torque` or `telemetry`.
     pub stream: String,
@@ -153,6 +157,10 @@ pub fn schemas() -> Vec<(&'static str, &'static str, Value)> {
                     "x": num_array("end effector, m"), "x_des": num_array("desired end effector, m"),
                     "task_err": num_array("x_des − x, m"), "manipulability": num("√det(J Jᵀ)"),
                     "compute_ns": int("torque computation, ns"),
+                    "x_m": num_array("reference model position X_m, m (null: the law has none)"),
+                    "param_rev": int("parameter changes applied so far (0: none)"),
+                    "param_seq": {"type": ["integer", "null"], "description": "first cycle computed with change param_rev (null: none)"},
+                    "params": num_array("tunable parameters' values this cycle (declaration order)"),
                 }),
             ),
         ),

@@ -20,7 +20,7 @@ use shared::params::RobotParams;
 use shared::report::{write_json, PlantReport};
 use shared::scenario::Scenario;
 use shared::signals;
-use shared::wait::SpinBudget;
+use shared::wait::{SpinBudget, WakeMargin};
 
 use crate::external_force::ForceProfile;
 use crate::fallback::Fault;
@@ -40,7 +40,9 @@ pub struct LiveArgs {
     /// Torque deadline after each tick, µs (default: the scenario's fraction of the period, ½).
     #[arg(long, value_name = "US")]
     pub deadline_us: Option<f64>,
-    /// Stop sleeping this long before each tick and spin, µs (default: the scenario's, 150).
+    /// Cap of the wake-up margin: the plant stops sleeping at most this long before each
+    /// tick and spins; below it the margin follows the measured sleep overshoot
+    /// (shared/src/wait.rs, `WakeMargin`), µs (default: the scenario's, 500).
     #[arg(long, value_name = "US")]
     pub spin_margin_us: Option<f64>,
     /// At exit, write the cycle histograms as an HdrHistogram interval log here.
@@ -145,6 +147,7 @@ struct Plan {
     period: u64,
     dt: f64,
     deadline: u64,
+    /// Cap of the wake-up margin, ns.
     margin: u64,
     planned: u64,
     lockstep: bool,
@@ -231,6 +234,8 @@ struct Plant<'a, P> {
     h: Hists,
     c: Counters,
     stats_msg: StatsMsg,
+    /// How long before each tick the sleep ends (learned from its overshoots).
+    margin: WakeMargin,
     /// When the handshake ended (the loop's clock origin) and the previous wake-up.
     t0: u64,
     w_prev: u64,
@@ -260,6 +265,7 @@ impl<'a, P: Physics> Plant<'a, P> {
             cycle: PlantCycle::new(run_id, plan.lockstep, PlantTiming::default(), now),
             flags_now: if plan.lockstep { flags::LOCKSTEP } else { 0 },
             force: ForceProfile::new(&sc.external_force),
+            margin: WakeMargin::new(plan.margin),
             model,
             sc,
             plan,
@@ -328,7 +334,11 @@ impl<'a, P: Physics> Plant<'a, P> {
             return 0;
         }
         let t_k = self.t0 + seq * self.plan.period;
-        let w = sleep_then_spin_until(t_k, self.plan.margin);
+        let woke = sleep_then_spin_until(t_k, self.margin.margin_ns());
+        if let Some(o) = woke.overshoot_ns {
+            self.margin.observe(o);
+        }
+        let w = woke.at_ns;
         let late = w - t_k;
         self.h.wake.record(late);
         if late >= STALL_NS {
