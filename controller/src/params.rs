@@ -12,7 +12,8 @@ use hilo_wire::params::{
     op, status, trim_nul, ParamRequest, ParamResponse, MAX_TUNABLES, PARAM_NAME_LEN,
 };
 
-use crate::law::{ControlLaw, Tunable};
+use crate::law::Tunable;
+use crate::tuning::Tunables;
 
 /// Why a request changed nothing (one line; the law keeps its values).
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -83,7 +84,7 @@ pub struct ParamTable {
 impl ParamTable {
     /// The law's declarations (at most [`MAX_TUNABLES`] are served) and their values
     /// now, which become the defaults.
-    pub fn new<L: ControlLaw>(law: &L) -> Self {
+    pub fn new<L: Tunables>(law: &L) -> Self {
         let decl = law.tunables();
         let decl = &decl[..decl.len().min(MAX_TUNABLES)];
         let mut default = [f64::NAN; MAX_TUNABLES];
@@ -161,7 +162,7 @@ impl ParamTable {
 
     /// Give the law the checked values (between two cycles); the change's effective
     /// cycle is set by [`Self::took_effect`] once a cycle has used them.
-    pub fn apply<L: ControlLaw>(&mut self, law: &mut L, changes: &Changes) {
+    pub fn apply<L: Tunables>(&mut self, law: &mut L, changes: &Changes) {
         for (i, v) in changes.iter() {
             law.set_param(i, v);
         }
@@ -174,7 +175,7 @@ impl ParamTable {
     }
 
     /// The current values, in declaration order, into `out` (returns the count).
-    pub fn values<L: ControlLaw>(&self, law: &L, out: &mut [f64; MAX_TUNABLES]) -> usize {
+    pub fn values<L: Tunables>(&self, law: &L, out: &mut [f64; MAX_TUNABLES]) -> usize {
         for (i, o) in out.iter_mut().enumerate().take(self.decl.len()) {
             *o = law.param(i);
         }
@@ -183,7 +184,7 @@ impl ParamTable {
 
     /// The answer: declarations, defaults, current values, this revision and, for a
     /// refusal, its reason.
-    pub fn fill<L: ControlLaw>(&self, law: &L, refusal: Option<&Refusal>, r: &mut ParamResponse) {
+    pub fn fill<L: Tunables>(&self, law: &L, refusal: Option<&Refusal>, r: &mut ParamResponse) {
         r.n = self.decl.len() as u32;
         r.rev = self.rev as u64;
         r.effective_seq = self.effective_seq;

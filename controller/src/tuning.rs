@@ -11,8 +11,33 @@ use hilo_wire::session::{self, ParamActive, ParamServer, Session};
 use hilo_wire::WireError;
 use shared::error::Result;
 
-use crate::law::ControlLaw;
+use crate::law::{ControlLaw, Tunable};
 use crate::params::{ParamTable, Refusal};
+
+/// What the parameter server needs of a law: its declarations, and reading and
+/// setting a value. Every [`ControlLaw`] has it; the controller loop's served law
+/// (a seed law or an n-joint chain law) forwards it.
+pub trait Tunables {
+    fn name(&self) -> &'static str;
+    fn tunables(&self) -> &'static [Tunable];
+    fn param(&self, i: usize) -> f64;
+    fn set_param(&mut self, i: usize, v: f64);
+}
+
+impl<L: Tunables> Tunables for L {
+    fn name(&self) -> &'static str {
+        ControlLaw::name(self)
+    }
+    fn tunables(&self) -> &'static [Tunable] {
+        ControlLaw::tunables(self)
+    }
+    fn param(&self, i: usize) -> f64 {
+        ControlLaw::param(self, i)
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        ControlLaw::set_param(self, i, v)
+    }
+}
 
 pub struct Tuning {
     server: ParamServer,
@@ -26,7 +51,7 @@ pub struct Tuning {
 impl Tuning {
     /// Serve `law`'s declarations in `sess` (a law without tunables is served too,
     /// so `hilo param` can say so instead of finding no controller).
-    pub fn new<L: ControlLaw>(sess: &Session, law: &L) -> Result<Tuning> {
+    pub fn new<L: Tunables>(sess: &Session, law: &L) -> Result<Tuning> {
         let server =
             sess.params(true)?
                 .server_builder()
@@ -45,7 +70,7 @@ impl Tuning {
     }
 
     /// Take one request, if any (`cycles`: computed so far, for the answer).
-    pub fn poll<L: ControlLaw>(&mut self, law: &mut L, cycles: u64) {
+    pub fn poll<L: Tunables>(&mut self, law: &mut L, cycles: u64) {
         if self.ack.is_some() {
             return;
         }
@@ -68,7 +93,7 @@ impl Tuning {
     /// Cycle `seq` has been computed (its torque is out): if it was the first with a
     /// change, answer the change naming it.
     #[inline]
-    pub fn computed<L: ControlLaw>(&mut self, law: &L, seq: u64, cycles: u64) {
+    pub fn computed<L: Tunables>(&mut self, law: &L, seq: u64, cycles: u64) {
         if let Some(req) = self.ack.take() {
             self.table.took_effect(seq);
             self.respond(law, &req, None, cycles);
@@ -77,7 +102,7 @@ impl Tuning {
 
     /// The values, revision and effective cycle into this cycle's telemetry.
     #[inline]
-    pub fn fill_telemetry<L: ControlLaw>(&mut self, law: &L, tel: &mut TelemetryMsg) {
+    pub fn fill_telemetry<L: Tunables>(&mut self, law: &L, tel: &mut TelemetryMsg) {
         let n = self.table.values(law, &mut self.vals);
         tel.set_params(&self.vals[..n]);
         tel.param_rev = self.table.rev();
@@ -85,7 +110,7 @@ impl Tuning {
     }
 
     /// A client that went away is no concern of the loop's: a failed send is dropped.
-    fn respond<L: ControlLaw>(
+    fn respond<L: Tunables>(
         &mut self,
         law: &L,
         req: &ParamActive,

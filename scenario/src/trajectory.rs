@@ -4,19 +4,23 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use serde::Deserialize;
 
-use crate::values::exactly;
+use crate::values::{exactly, joint_list, Joints};
 
 use crate::check::{Check, Checked};
 
+// JointCosine holds four fixed-capacity per-joint lists (≈ 600 bytes): read once at
+// configure time and kept by value so the laws copy it without allocating; the size
+// difference to the other variants costs nothing that matters.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(from = "TrajectoryFile")]
 pub enum TrajectoryConfig {
     /// `q_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)` (seed eqs. 7, 12).
     JointCosine {
-        offset: [f64; 4],
-        amplitude: [f64; 4],
-        omega: [f64; 4],
-        phase: [f64; 4],
+        offset: Joints,
+        amplitude: Joints,
+        omega: Joints,
+        phase: Joints,
     },
     /// Hold the initial configuration.
     #[default]
@@ -37,18 +41,19 @@ pub enum TrajectoryConfig {
 }
 
 /// The table as written; `task-type1`/`task-type2` name the seed's curves.
+#[allow(clippy::large_enum_variant)] // as TrajectoryConfig: parsed once
 #[derive(Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 enum TrajectoryFile {
     JointCosine {
-        #[serde(deserialize_with = "exactly")]
-        offset: [f64; 4],
-        #[serde(default, deserialize_with = "exactly")]
-        amplitude: [f64; 4],
-        #[serde(default, deserialize_with = "exactly")]
-        omega: [f64; 4],
-        #[serde(default, deserialize_with = "exactly")]
-        phase: [f64; 4],
+        #[serde(deserialize_with = "joint_list")]
+        offset: Joints,
+        #[serde(default, deserialize_with = "joint_list")]
+        amplitude: Joints,
+        #[serde(default, deserialize_with = "joint_list")]
+        omega: Joints,
+        #[serde(default, deserialize_with = "joint_list")]
+        phase: Joints,
     },
     Hold {},
     TaskType1 {
@@ -166,6 +171,23 @@ impl TrajectoryConfig {
         }
     }
 
+    /// A joint-space trajectory's lists fixed to the robot's `n` joints.
+    pub fn size_for(&mut self, n: usize, c: &Check) -> Checked {
+        if let TrajectoryConfig::JointCosine {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        } = self
+        {
+            offset.size_for(n, "trajectory.offset", c)?;
+            amplitude.size_for(n, "trajectory.amplitude", c)?;
+            omega.size_for(n, "trajectory.omega", c)?;
+            phase.size_for(n, "trajectory.phase", c)?;
+        }
+        Ok(())
+    }
+
     pub fn validate(&self, c: &Check) -> Checked {
         let f = |k: &str| format!("trajectory.{k}");
         match self {
@@ -175,10 +197,10 @@ impl TrajectoryConfig {
                 omega,
                 phase,
             } => {
-                c.all_finite(&f("offset"), offset)?;
-                c.all_finite(&f("amplitude"), amplitude)?;
-                c.all_finite(&f("omega"), omega)?;
-                c.all_finite(&f("phase"), phase)
+                c.all_finite(&f("offset"), offset.as_slice())?;
+                c.all_finite(&f("amplitude"), amplitude.as_slice())?;
+                c.all_finite(&f("omega"), omega.as_slice())?;
+                c.all_finite(&f("phase"), phase.as_slice())
             }
             TrajectoryConfig::Hold => Ok(()),
             TrajectoryConfig::TaskCosine {

@@ -5,9 +5,13 @@
 
 use std::path::Path;
 
+use std::sync::Arc;
+
 use crate::error::Result;
 use crate::params::RobotParams;
+use hilo_model::rbd::Model as RbdModel;
 use hilo_scenario::file::ScenarioFile;
+pub use hilo_scenario::values::Joints;
 
 pub use hilo_scenario::adaptation::{AdaptationConfig, ThetaHat0};
 pub use hilo_scenario::fallback::{FallbackConfig, SafeTorque};
@@ -32,10 +36,17 @@ pub struct Scenario {
     /// Where it came from (a path, or `<built-in fl-pd>`).
     pub file: String,
     pub description: String,
+    /// The seed robot's parameters (unused when [`Self::urdf`] is set).
     pub robot: RobotParams,
+    /// `[robot] urdf = …`: the chain loaded from a URDF file; the plant and the laws
+    /// then run the generic n-joint algorithms (`hilo_model::rbd`).
+    pub urdf: Option<Arc<RbdModel>>,
+    /// The URDF file as the scenario names it (resolved against the scenario's folder).
+    pub urdf_file: Option<String>,
     pub run: RunConfig,
-    pub q0: [f64; 4],
-    pub qd0: [f64; 4],
+    /// One entry per joint (4 for the seed robots, n for a URDF robot).
+    pub q0: Joints,
+    pub qd0: Joints,
     pub controller: ControllerConfig,
     pub trajectory: TrajectoryConfig,
     pub external_force: ExternalForce,
@@ -45,6 +56,20 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Joints of the robot: 4 for the seed robots, the chain's n for a URDF.
+    pub fn n_joints(&self) -> usize {
+        self.urdf.as_ref().map_or(4, |m| m.nv())
+    }
+
+    /// The robot's name as messages and summaries carry it: the seed robot's kind, or
+    /// the URDF's robot name.
+    pub fn robot_name(&self) -> String {
+        match &self.urdf {
+            Some(m) => m.name.clone(),
+            None => self.robot.kind().as_str().to_string(),
+        }
+    }
+
     /// The built-in default scenario (`scenarios/fl-pd.toml`).
     pub fn default_scenario() -> Scenario {
         Scenario::from_toml_str(DEFAULT_SCENARIO_TOML, "<built-in fl-pd>", None)
@@ -66,7 +91,7 @@ impl Scenario {
     /// Parse scenario text. `base_dir` resolves relative parameter and CSV paths.
     pub fn from_toml_str(text: &str, file: &str, base_dir: Option<&Path>) -> Result<Scenario> {
         let mut f = ScenarioFile::parse(text, file)?;
-        f.validate(file)?;
+        f.validate_in(file, base_dir)?;
         let robot = f.robot_params(file, base_dir)?;
         let check = hilo_scenario::check::Check { file };
         let external_force = f.external_force.resolve(&check, base_dir)?;
@@ -85,6 +110,8 @@ impl Scenario {
             file: file.to_string(),
             description: f.description,
             robot,
+            urdf: f.robot.model.clone(),
+            urdf_file: f.robot.urdf.clone(),
             run: f.run,
             q0: f.initial.q,
             qd0: f.initial.qd,
@@ -228,7 +255,7 @@ mod tests {
             ),
             (
                 "[controller]\nkp = \"stiff\"",
-                "field `controller.kp`: expected a number or an array of 4 numbers, found string",
+                "field `controller.kp`: expected a number or an array of numbers, found string",
             ),
             (
                 "[controller]\nkind = \"adaptive-joint\"\nkd = [1, 1, true, 1]",
@@ -248,7 +275,29 @@ mod tests {
             ),
             (
                 "[trajectory]\nkind = \"joint-cosine\"\noffset = [0, 0, 0, 0]\nomega = 1",
-                "field `trajectory.omega`: expected an array of 4 numbers, found integer",
+                "field `trajectory.omega`: expected an array of numbers, found integer",
+            ),
+            ("[robot]\nurdf = \"nope.urdf\"", "bad.toml: field `robot.urdf`: nope.urdf: cannot read"),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"hand\"",
+                "field `robot.tip`: ../models/panda.urdf: tip link `hand` does not exist",
+            ),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"",
+                "field `robot.tip`: ../models/panda.urdf: the tree has several leaves",
+            ),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"panda_hand_tcp\"\n[initial]\nq = [0, 0, 0, 0]",
+                "field `initial.q`: expected 7 values, found 4",
+            ),
+            (
+                "[robot]\nurdf = \"../models/ur5.urdf\"\ntip = \"tool0\"\n[controller]\nkind = \"adaptive-joint\"\ngamma = [1, 2]",
+                "field `controller.gamma`: expected 60 values",
+            ),
+            ("[robot]\ntip = \"x\"", "field `robot.tip`: needs `robot.urdf`"),
+            (
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"panda_hand_tcp\"\n[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"point\"\nx = [1, 2]",
+                "field `controller.kind`: controller `impedance` does not run on a URDF robot",
             ),
             ("[run]\nsubsteps = -2", "field `run.substeps`: must be an integer ≥ 0, got -2"),
             ("[run]\nlockstep = 1", "field `run.lockstep`: expected true or false, found integer"),
