@@ -180,7 +180,7 @@ fn main() {
     }
     let probe = Probe {
         opts,
-        q0: sc.q0,
+        q0: sc.q0.four(),
         dt: sc.run.dt(),
     };
     if let Err(e) = with_law(&sc, BuildOptions::default(), probe) {

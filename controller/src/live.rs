@@ -21,11 +21,11 @@ use shared::wait::SpinBudget;
 
 use crate::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
 use crate::chain::{ChainCommand, ChainInput, ChainLaw};
+use crate::law::Tunable;
 use crate::law::{Command, ControlError, ControlLaw, LawInput};
 use crate::tracking::{LyapunovWatch, RunMeans, TrackingWindow};
-use hilo_model::rbd::{self, Data, MAX_DOF};
-use crate::law::Tunable;
 use crate::tuning::{Tunables, Tuning};
+use hilo_model::rbd::{self, Data, MAX_DOF};
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LiveArgs {
@@ -863,7 +863,10 @@ impl<P: Served> Controller<P> {
         self.tracking.push(&tel.joint_err[..n], task_err);
         if tel.x_m[0].is_finite() {
             // How far the tip is from the reference model it is made to follow.
-            let d = (0..td).map(|i| (tel.x[i] - tel.x_m[i]).powi(2)).sum::<f64>().sqrt();
+            let d = (0..td)
+                .map(|i| (tel.x[i] - tel.x_m[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             self.tracking.push_model_err(d);
         }
         self.means.push(

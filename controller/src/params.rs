@@ -231,7 +231,7 @@ impl fmt::Write for FixedWriter<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::{Command, ControlError, LawInput};
+    use crate::law::{Command, ControlError, ControlLaw, LawInput};
     use shared::model::Vec4;
 
     /// A law with two tunables, kp ∈ [0, 1000] and kd ∈ [0, 100].

@@ -24,7 +24,7 @@ pub trait Tunables {
     fn set_param(&mut self, i: usize, v: f64);
 }
 
-impl<L: Tunables> Tunables for L {
+impl<L: ControlLaw> Tunables for L {
     fn name(&self) -> &'static str {
         ControlLaw::name(self)
     }
