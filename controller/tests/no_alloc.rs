@@ -6,7 +6,7 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use controller::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
 use controller::chain::{ChainInput, ChainLaw};
@@ -21,15 +21,22 @@ use shared::scenario::Scenario;
 struct Counting;
 
 static ARMED: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
 thread_local! {
     static COUNT_HERE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    /// Allocations counted on this thread: tests run in parallel, and another test's
+    /// counted section must not be charged to this one.
+    static ALLOCS_HERE: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// This thread's allocation count so far.
+fn allocs() -> u64 {
+    ALLOCS_HERE.with(|n| n.get())
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
         if ARMED.load(Ordering::Relaxed) && COUNT_HERE.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
+            ALLOCS_HERE.with(|n| n.set(n.get() + 1));
         }
         unsafe { System.alloc(l) }
     }
@@ -38,7 +45,7 @@ unsafe impl GlobalAlloc for Counting {
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
         if ARMED.load(Ordering::Relaxed) && COUNT_HERE.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
+            ALLOCS_HERE.with(|n| n.set(n.get() + 1));
         }
         unsafe { System.realloc(p, l, n) }
     }
@@ -99,7 +106,7 @@ impl LawVisitor for CountAllocs {
         let mut resp = ParamResponse::zeroed();
         let mut sink = 0.0;
         COUNT_HERE.with(|c| c.set(true));
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocs();
         // The first start and update included: configure time is over once the law
         // exists. A restart halfway (a new plant run) is counted too.
         law.start(&inputs[0]);
@@ -119,7 +126,7 @@ impl LawVisitor for CountAllocs {
             }
             sink += law.theta_hat_dot_norm();
         }
-        let n = ALLOCS.load(Ordering::Relaxed) - before;
+        let n = allocs() - before;
         COUNT_HERE.with(|c| c.set(false));
         assert!(sink.is_finite());
         // Within rounding: adaptive-joint keeps Λ = K_D⁻¹K_P, not K_P itself.
@@ -155,9 +162,9 @@ fn no_update_allocates() {
     }
     // The counter works: an allocation on this thread is seen.
     COUNT_HERE.with(|c| c.set(true));
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     let v = std::hint::black_box(vec![1u8; 64]);
-    let seen = ALLOCS.load(Ordering::Relaxed) - before;
+    let seen = allocs() - before;
     COUNT_HERE.with(|c| c.set(false));
     drop(v);
     assert!(seen >= 1, "the counting allocator must see allocations");
@@ -271,7 +278,7 @@ fn chain_allocs<L: ChainLaw>(mut law: L, sc: &Scenario) -> u64 {
     let inputs: Vec<ChainInput> = (0..2000).map(|k| chain_input(sc, k)).collect();
     let mut sink = 0.0;
     COUNT_HERE.with(|c| c.set(true));
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     law.start(&inputs[0]);
     for (k, x) in inputs.iter().enumerate() {
         if k == 1000 {
@@ -282,7 +289,7 @@ fn chain_allocs<L: ChainLaw>(mut law: L, sc: &Scenario) -> u64 {
         }
         sink += law.theta_hat_dot_norm();
     }
-    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    let n = allocs() - before;
     COUNT_HERE.with(|c| c.set(false));
     assert!(sink.is_finite() && sink != 0.0);
     n
