@@ -140,7 +140,7 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw
 }
 
 /// K_P, K_D of eq. 8 (every joint; K_D > 0, Λ divides by it) and the Γ scale.
-const TUNABLES: &[Tunable] = &[
+pub(crate) const TUNABLES: &[Tunable] = &[
     Tunable {
         name: "kp",
         unit: "N·m/rad",

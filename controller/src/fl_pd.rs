@@ -86,7 +86,7 @@ impl<R: RobotModel<TD, NP>, const TD: usize, const NP: usize> ControlLaw for FlP
 }
 
 /// K_P and K_D of the outer loop (`ë + K_D ė + K_P e = 0`), every joint.
-const TUNABLES: &[Tunable] = &[
+pub(crate) const TUNABLES: &[Tunable] = &[
     Tunable {
         name: "kp",
         unit: "1/s²",

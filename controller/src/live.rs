@@ -558,19 +558,20 @@ impl<R, L: ControlLaw, const TD: usize, const NP: usize> Tunables for Seed<R, L,
     }
 }
 
-/// The n-joint chain laws declare no tunable parameters (yet): `hilo param list`
-/// says so.
+/// An n-joint chain law's tunable parameters are its own.
 impl<L: ChainLaw> Tunables for Chain<L> {
     fn name(&self) -> &'static str {
         self.law.name()
     }
     fn tunables(&self) -> &'static [Tunable] {
-        &[]
+        self.law.tunables()
     }
-    fn param(&self, _i: usize) -> f64 {
-        f64::NAN
+    fn param(&self, i: usize) -> f64 {
+        self.law.param(i)
     }
-    fn set_param(&mut self, _i: usize, _v: f64) {}
+    fn set_param(&mut self, i: usize, v: f64) {
+        self.law.set_param(i, v)
+    }
 }
 
 /// An n-joint law on a URDF chain, with a workspace of its own for the telemetry's

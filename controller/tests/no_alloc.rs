@@ -365,3 +365,51 @@ fn chain_laws_refuse_non_finite_input_and_change_nothing() {
         ChainLaws::AdaptiveJoint(l) => chain_bad_input(l, sc),
     });
 }
+
+/// The n-joint laws declare the tunables of their 4-DOF kind (`hilo param` on a URDF
+/// robot), a change reads back, moves the next torque, and allocates nothing.
+#[test]
+fn chain_laws_declare_their_tunables_and_a_change_moves_the_torque() {
+    ARMED.store(true, Ordering::Relaxed);
+    for_chain_laws(&mut |sc, law| match law {
+        ChainLaws::FlPd(l) => chain_tune(l, sc),
+        ChainLaws::AdaptiveJoint(l) => chain_tune(l, sc),
+    });
+}
+
+fn chain_tune<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
+    let names: Vec<&str> = law.tunables().iter().map(|t| t.name).collect();
+    assert!(names.starts_with(&["kp", "kd"]), "{}: {names:?}", sc.name);
+    let n = law.model().nv();
+    let x = chain_input(sc, 10);
+    let mut twin = law.clone();
+    law.start(&x);
+    twin.start(&x);
+    let kp = law.param(0);
+    let want = if kp.is_finite() { 1.5 * kp } else { 100.0 };
+    COUNT_HERE.with(|c| c.set(true));
+    let before = allocs();
+    law.set_param(0, want);
+    let seen = allocs() - before;
+    COUNT_HERE.with(|c| c.set(false));
+    assert_eq!(seen, 0, "{}: set_param allocated", sc.name);
+    let got = law.param(0);
+    assert!(
+        (got - want).abs() <= 1e-12 * want,
+        "{}: kp {got} after setting {want}",
+        sc.name
+    );
+    let a = law.update(&x, 1e-3).unwrap().tau;
+    let b = twin.update(&x, 1e-3).unwrap().tau;
+    assert_ne!(a[..n], b[..n], "{}: a new kp changed no torque", sc.name);
+    if let Some(i) = names.iter().position(|t| *t == "gamma_scale") {
+        law.set_param(i, 2.0);
+        assert_eq!(law.param(i), 2.0, "{}", sc.name);
+        assert_eq!(
+            law.gamma_max(),
+            2.0 * twin.gamma_max(),
+            "{}: Γ scaled",
+            sc.name
+        );
+    }
+}

@@ -11,9 +11,9 @@
 use hilo_model::rbd::{self, Data, Model, MAX_DOF, MAX_PARAMS};
 use shared::scenario::{AdaptationConfig, ThetaHat0};
 
-use super::{finite_n, gains, ChainCommand, ChainInput, ChainLaw, ChainTrajectory, Jv};
+use super::{finite_n, gains, uniform_n, ChainCommand, ChainInput, ChainLaw, ChainTrajectory, Jv};
 use crate::adaptation::MAX_STEP_S;
-use crate::law::ControlError;
+use crate::law::{ControlError, Tunable};
 
 type Params = [f64; MAX_PARAMS];
 
@@ -29,6 +29,9 @@ pub struct AdaptiveJointN {
     theta_hat: Params,
     initial: Params,
     gamma: Params,
+    /// Γ as configured; `gamma = gamma_scale · gamma0` (`hilo param set gamma_scale=…`).
+    gamma0: Params,
+    gamma_scale: f64,
     /// Θ̂̇ of the last committed update (integrated at the next one).
     rate: Params,
     t_prev: Option<f64>,
@@ -76,6 +79,8 @@ impl AdaptiveJointN {
             theta_hat: initial,
             initial,
             gamma,
+            gamma0: gamma,
+            gamma_scale: 1.0,
             rate: [0.0; MAX_PARAMS],
             t_prev: None,
             rate_norm: 0.0,
@@ -106,6 +111,51 @@ impl ChainLaw for AdaptiveJointN {
     }
     fn model(&self) -> &Model {
         &self.model
+    }
+
+    fn tunables(&self) -> &'static [Tunable] {
+        crate::adaptive_joint::TUNABLES
+    }
+    fn param(&self, i: usize) -> f64 {
+        let n = self.model.nv();
+        match i {
+            0 => {
+                let mut kp = [0.0; MAX_DOF];
+                for j in 0..n {
+                    kp[j] = self.lambda[j] * self.kd[j];
+                }
+                uniform_n(&kp[..n])
+            }
+            1 => uniform_n(&self.kd[..n]),
+            _ => self.gamma_scale,
+        }
+    }
+    /// As the 4-DOF law: Λ = K_D⁻¹K_P, a new K_P changes Λ, a new K_D keeps K_P.
+    fn set_param(&mut self, i: usize, v: f64) {
+        let n = self.model.nv();
+        match i {
+            0 => {
+                for j in 0..n {
+                    self.lambda[j] = v / self.kd[j];
+                }
+            }
+            1 => {
+                for j in 0..n {
+                    let kp = self.lambda[j] * self.kd[j];
+                    self.kd[j] = v;
+                    self.lambda[j] = kp / v;
+                }
+            }
+            _ => {
+                self.gamma_scale = v;
+                for (g, g0) in self.gamma[..self.np]
+                    .iter_mut()
+                    .zip(&self.gamma0[..self.np])
+                {
+                    *g = v * g0;
+                }
+            }
+        }
     }
 
     fn start(&mut self, _initial: &ChainInput) {

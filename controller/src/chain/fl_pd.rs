@@ -10,8 +10,8 @@
 use hilo_model::rbd::{self, Data, Model, MAX_DOF};
 use shared::scenario::FlPdForm;
 
-use super::{finite_n, gains, ChainCommand, ChainInput, ChainLaw, ChainTrajectory, Jv};
-use crate::law::ControlError;
+use super::{finite_n, gains, uniform_n, ChainCommand, ChainInput, ChainLaw, ChainTrajectory, Jv};
+use crate::law::{ControlError, Tunable};
 
 #[derive(Clone, Debug)]
 pub struct FlPdN {
@@ -54,6 +54,19 @@ impl ChainLaw for FlPdN {
     }
     /// Stateless between cycles.
     fn start(&mut self, _initial: &ChainInput) {}
+
+    fn tunables(&self) -> &'static [Tunable] {
+        crate::fl_pd::TUNABLES
+    }
+    fn param(&self, i: usize) -> f64 {
+        let n = self.model.nv();
+        uniform_n(if i == 0 { &self.kp[..n] } else { &self.kd[..n] })
+    }
+    fn set_param(&mut self, i: usize, v: f64) {
+        let n = self.model.nv();
+        let gains = if i == 0 { &mut self.kp } else { &mut self.kd };
+        gains[..n].fill(v);
+    }
 
     #[inline]
     fn update(&mut self, x: &ChainInput, _period: f64) -> Result<&ChainCommand, ControlError> {

@@ -17,7 +17,7 @@ pub use trajectory::ChainTrajectory;
 
 use hilo_model::rbd::{Model, MAX_DOF};
 
-use crate::law::ControlError;
+use crate::law::{ControlError, Tunable};
 
 /// Per-joint values of a chain (the leading n entries are used).
 pub type Jv = [f64; MAX_DOF];
@@ -110,6 +110,26 @@ pub trait ChainLaw {
     /// Γ's largest entry (0 for non-adaptive laws).
     fn gamma_max(&self) -> f64 {
         0.0
+    }
+    /// The parameters `hilo param set` may change, as for `ControlLaw::tunables`
+    /// (same names and ranges as the 4-DOF law of the same kind). None by default.
+    fn tunables(&self) -> &'static [Tunable] {
+        &[]
+    }
+    /// The current value of tunable `i`.
+    fn param(&self, _i: usize) -> f64 {
+        f64::NAN
+    }
+    /// Set tunable `i` to `v` (in range, finite), between two cycles only.
+    fn set_param(&mut self, _i: usize, _v: f64) {}
+}
+
+/// A per-joint gain as one tunable value: the common value of the leading `n`
+/// entries, NaN ("per joint") when they differ.
+pub(crate) fn uniform_n(v: &[f64]) -> f64 {
+    match v.first() {
+        Some(&x0) if v.iter().all(|x| *x == x0) => x0,
+        _ => f64::NAN,
     }
 }
 
