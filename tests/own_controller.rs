@@ -194,4 +194,5 @@ fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
     kill_group(plant.id());
     let _ = ctl.wait();
     let _ = plant.wait();
+    remove_session_files(&s);
 }

@@ -113,9 +113,27 @@ fn seven_joint_states_out_seven_torques_back() {
     s.flags = flags::FINAL;
     session::send(&sp, s).unwrap();
     ctl.join().expect("controller thread");
+    // Both nodes are gone once the ports and the session are dropped; iceoryx2 keeps
+    // the session's 16-byte management file, which nothing else of this test removes.
+    drop((sp, ts, sess));
+    remove_session_files(&name);
     // The stub PD law pulls every joint toward 0.
     assert!(
         q.iter().zip(1..).all(|(x, i)| x.abs() < 0.05 * i as f64),
         "{q:?}"
     );
+}
+
+/// Remove what the finished session left in /dev/shm (its management file).
+fn remove_session_files(name: &str) {
+    let prefix = format!("hilo_{name}_");
+    for e in std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        if e.file_name().to_string_lossy().starts_with(&prefix) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
