@@ -145,9 +145,16 @@ fn resume_starts_the_estimates_from_the_last_published_one() {
     let mut plant = role(&["plant", &scen, "--session", &s, "--duration", "120"]);
     let mut ctl = role(&["controller", &scen, "--session", &s]);
     // Let it adapt for a while, then kill it: its last Θ̂ stays latched in the session.
-    let (_, before) = theta_hats(&s, Duration::from_millis(2500));
+    // The observer keeps reading until after the kill, so its last sample is the
+    // controller's last (it kept adapting until the signal).
+    let watch = std::thread::spawn({
+        let s = s.clone();
+        move || theta_hats(&s, Duration::from_millis(2800))
+    });
+    std::thread::sleep(Duration::from_millis(2500));
     kill(&mut ctl, libc::SIGKILL);
     let _ = ctl.wait();
+    let (_, before) = watch.join().unwrap();
     assert_eq!(before.len(), 14, "adaptive-joint publishes Θ̂");
     let mut ctl2 = role(&["controller", &scen, "--session", &s, "--resume"]);
     let observer = std::thread::spawn({
