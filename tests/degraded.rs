@@ -7,7 +7,6 @@
 
 mod common;
 use common::*;
-use std::time::Duration;
 
 /// The scenario's text with `key = value` set in its `[controller]` table (an existing
 /// line for `key` is replaced, otherwise the line is added after the header).
@@ -45,21 +44,7 @@ fn run_text(tag: &str, text: &str) -> (Option<i32>, serde_json::Value, String) {
     std::fs::write(&file, text).unwrap();
     let sum = dir.join("summary.json");
     let s = session(tag);
-    let (file_s, sum_s) = (file.display().to_string(), sum.display().to_string());
-    let out = run(
-        &[
-            "run",
-            &file_s,
-            "--lockstep",
-            "--headless",
-            "--no-monitor",
-            "--session",
-            &s,
-            "--summary",
-            &sum_s,
-        ],
-        Duration::from_secs(120),
-    );
+    let out = run_lockstep(&file, &s, &sum);
     remove_session_files(&s);
     remove_session_files(&shared::leftovers::comparison_session(&s));
     let v = summary(&sum);

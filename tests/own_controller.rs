@@ -49,20 +49,7 @@ fn own_controller_passes_its_expect_in_lockstep() {
     let sc = scenario_with(&bin, r#", "--kp", "800", "--kd", "100""#, "own");
     let s = session("own");
     let sum = sc.with_file_name("summary.json");
-    let out = run(
-        &[
-            "run",
-            sc.to_str().unwrap(),
-            "--session",
-            &s,
-            "--lockstep",
-            "--headless",
-            "--no-monitor",
-            "--summary",
-            sum.to_str().unwrap(),
-        ],
-        Duration::from_secs(120),
-    );
+    let out = run_lockstep(&sc, &s, &sum);
     assert!(out.status.success(), "{}", describe(&out));
     let j = summary(&sum);
     assert_eq!(j["cycles"], 4000, "{j}");

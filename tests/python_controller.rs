@@ -426,20 +426,7 @@ fn a_command_controller_without_a_report_is_judged_on_the_plants_figures() {
     let scen = dir.join("norep.toml");
     std::fs::write(&scen, text).unwrap();
     let (s, sum) = (session("py-norep"), dir.join("summary.json"));
-    let out = run(
-        &[
-            "run",
-            scen.to_str().unwrap(),
-            "--session",
-            &s,
-            "--lockstep",
-            "--headless",
-            "--no-monitor",
-            "--summary",
-            sum.to_str().unwrap(),
-        ],
-        Duration::from_secs(120),
-    );
+    let out = run_lockstep(&scen, &s, &sum);
     assert!(out.status.success(), "{}", describe(&out));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("wrote no report"),

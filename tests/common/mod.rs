@@ -120,6 +120,29 @@ pub fn run(args: &[&str], timeout: Duration) -> Output {
     out
 }
 
+/// The run most tests make: `hilo run SCENARIO --session S --lockstep --headless
+/// --no-monitor --summary SUMMARY`, within 120 s.
+pub fn run_lockstep(scenario: &Path, session: &str, summary: &Path) -> Output {
+    let (scenario, summary) = (
+        scenario.display().to_string(),
+        summary.display().to_string(),
+    );
+    run(
+        &[
+            "run",
+            &scenario,
+            "--session",
+            session,
+            "--lockstep",
+            "--headless",
+            "--no-monitor",
+            "--summary",
+            &summary,
+        ],
+        Duration::from_secs(120),
+    )
+}
+
 pub fn summary(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).expect("summary is valid JSON")
