@@ -626,6 +626,8 @@ impl<'a, P: Physics> Plant<'a, P> {
             stale_torques: c.stale,
             duplicate_torques: c.duplicate,
             repeated_torques: c.repeats,
+            position_limited_cycles: self.model.limit_cycles().position,
+            velocity_limited_cycles: self.model.limit_cycles().velocity,
             stalls: c.stalls,
             steal_ns: steal_ns().unwrap_or(0).saturating_sub(steal0),
             t_sim,

@@ -2,7 +2,8 @@
 //! is the same for every robot: [`SeedPhysics`] is the seed robots' closed-form model
 //! with the 4-DOF fallback and RK4 (numbers unchanged), [`ChainPhysics`] a URDF chain
 //! of n joints on the generic algorithms (ABA in RK4), with the URDF's effort limits
-//! as torque limits and its position limits as hard stops. Both are allocation-free
+//! as torque limits and its position and velocity limits enforced after every sub-step
+//! (plant/src/joint_limits.rs). Both are allocation-free
 //! per cycle and statically dispatched.
 
 use hilo_model::rbd::{self, Data, Model, MAX_DOF};
@@ -12,6 +13,7 @@ use shared::scenario::{FallbackConfig, SafeTorque, Scenario};
 use crate::external_force::joint_torque;
 use crate::fallback::{validate, Applied, Fallback, Fault};
 use crate::integrator::rk4_substeps;
+use crate::joint_limits::{JointLimits, LimitCycles};
 use crate::offline::urdf_simulate::{rk4_step, State};
 
 /// How the fallback ended up this cycle.
@@ -33,6 +35,10 @@ pub trait Physics {
     fn qd(&self) -> &[f64];
     /// The torque integrated over the last interval.
     fn tau_prev(&self) -> &[f64];
+    /// Control periods in which a joint limit acted (the seed robots have none).
+    fn limit_cycles(&self) -> LimitCycles {
+        LimitCycles::default()
+    }
     /// Check a controller torque of `n()` entries against the policy; a good one is
     /// kept for [`Self::advance`].
     fn check(&mut self, tau: &[f64]) -> Result<(), Fault>;
@@ -141,6 +147,7 @@ pub struct ChainPhysics {
     /// Per joint: the smaller of `fallback.torque_limit` and the URDF's effort limit.
     limit: State,
     damping: State,
+    joint_limits: JointLimits,
     cfg: FallbackConfig,
     period_s: f64,
     last_good: State,
@@ -171,6 +178,7 @@ impl ChainPhysics {
             checked: [0.0; MAX_DOF],
             limit,
             damping: fill(sc.fallback.damping.as_slice()),
+            joint_limits: JointLimits::new(&model),
             cfg: sc.fallback.clone(),
             period_s: sc.run.dt(),
             last_good: [0.0; MAX_DOF],
@@ -231,21 +239,6 @@ impl ChainPhysics {
         }
         tau
     }
-
-    /// Position limits are hard stops: a joint past one is put back on it and its
-    /// velocity into the limit is removed (continuous joints have none).
-    fn stops(&mut self) {
-        for (i, j) in self.model.joints.iter().enumerate() {
-            let (lo, hi) = (j.limits.lower, j.limits.upper);
-            if self.q[i] < lo {
-                self.q[i] = lo;
-                self.qd[i] = self.qd[i].max(0.0);
-            } else if self.q[i] > hi {
-                self.q[i] = hi;
-                self.qd[i] = self.qd[i].min(0.0);
-            }
-        }
-    }
 }
 
 impl Physics for ChainPhysics {
@@ -269,6 +262,9 @@ impl Physics for ChainPhysics {
     }
     fn tau_prev(&self) -> &[f64] {
         &self.tau_prev[..self.n]
+    }
+    fn limit_cycles(&self) -> LimitCycles {
+        self.joint_limits.cycles()
     }
     fn check(&mut self, tau: &[f64]) -> Result<(), Fault> {
         if tau.len() != self.n {
@@ -304,12 +300,15 @@ impl Physics for ChainPhysics {
         }
         let h = dt / substeps.max(1) as f64;
         for _ in 0..substeps.max(1) {
-            match rk4_step(&self.model, &mut self.data, &self.q, &self.qd, &total, h) {
+            let (q0, qd0) = (self.q, self.qd);
+            match rk4_step(&self.model, &mut self.data, &q0, &qd0, &total, h) {
                 Some((q, qd)) => (self.q, self.qd) = (q, qd),
                 None => break,
             }
-            self.stops();
+            self.joint_limits
+                .enforce(&q0, &qd0, h, &mut self.q, &mut self.qd);
         }
+        self.joint_limits.end_period();
         self.tau_prev = tau;
         outcome
     }

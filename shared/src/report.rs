@@ -25,6 +25,12 @@ pub struct PlantReport {
     /// Identical re-answers to a state the plant re-sent while waiting (benign).
     #[serde(default)]
     pub repeated_torques: u64,
+    /// Control periods in which a URDF joint was put back on a position limit.
+    #[serde(default)]
+    pub position_limited_cycles: u64,
+    /// Control periods in which a URDF joint's speed was cut to its velocity limit.
+    #[serde(default)]
+    pub velocity_limited_cycles: u64,
     /// Plant wake-ups ≥ 10 ms late: the VM took the vCPU away (or worse).
     pub stalls: u64,
     /// Steal time of the whole machine during the run (from /proc/stat), ns.
