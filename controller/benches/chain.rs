@@ -96,6 +96,7 @@ fn panda(c: &mut Criterion) {
         match chain_law(&sc).unwrap().unwrap() {
             ChainLaws::FlPd(l) => bench_chain(&mut g, label, l, sc.q0.as_slice()),
             ChainLaws::AdaptiveJoint(l) => bench_chain(&mut g, label, l, sc.q0.as_slice()),
+            ChainLaws::Impedance(l) => bench_chain(&mut g, label, l, sc.q0.as_slice()),
         }
     }
     g.finish();

@@ -13,7 +13,7 @@ use hilo_model::rbd::Model;
 
 use crate::adaptive_joint::AdaptiveJoint;
 use crate::adaptive_task::AdaptiveTask;
-use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN};
+use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN, ImpedanceN};
 use crate::fl_pd::FlPd;
 use crate::impedance::Impedance;
 use crate::law::ControlLaw;
@@ -140,6 +140,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
 pub enum ChainLaws {
     FlPd(FlPdN),
     AdaptiveJoint(AdaptiveJointN),
+    Impedance(ImpedanceN),
 }
 
 /// The scenario's law on its URDF chain; `Ok(None)` for a seed robot.

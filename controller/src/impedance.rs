@@ -213,7 +213,8 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for Impedance<R, NP> {
     }
 }
 
-const TUNABLES: &[Tunable] = &[
+/// Shared with the n-joint form (crate::chain::impedance).
+pub(crate) const TUNABLES: &[Tunable] = &[
     KS,
     LAMBDA,
     Tunable {

@@ -150,6 +150,7 @@ pub fn run(args: &LiveArgs) -> Result<()> {
     match chain_law(&sc)? {
         Some(ChainLaws::FlPd(law)) => return serve_loop(Chain::new(law), &sc, args),
         Some(ChainLaws::AdaptiveJoint(law)) => return serve_loop(Chain::new(law), &sc, args),
+        Some(ChainLaws::Impedance(law)) => return serve_loop(Chain::new(law), &sc, args),
         None => {}
     }
     let opts = BuildOptions {
@@ -645,14 +646,19 @@ impl<L: ChainLaw> Served for Chain<L> {
             *e = self.cmd.q_des[i] - self.input.q[i];
         }
         tel.set_joints(&self.cmd.q_des[..n], &e[..n]);
-        rbd::forward_kinematics(model, &mut self.data, &self.cmd.q_des[..n]);
-        let xd = self.data.o_m_tip.p;
+        // A task-space law says what it aims at; for joint-space laws it is h(q_d).
+        let xd = match self.law.task_reference() {
+            Some(x) => x.into(),
+            None => {
+                rbd::forward_kinematics(model, &mut self.data, &self.cmd.q_des[..n]);
+                self.data.o_m_tip.p
+            }
+        };
         // Last: the Jacobian's FK leaves the measured tip in data.
         rbd::tip_jacobian(model, &mut self.data, self.input.q());
         let x = self.data.o_m_tip.p;
         tel.task_dim = 3;
-        // A chain law has no reference model of its own.
-        tel.x_m = [f64::NAN; 3];
+        tel.x_m = self.law.reference_model_position().unwrap_or([f64::NAN; 3]);
         for i in 0..3 {
             tel.x[i] = x[i];
             tel.x_des[i] = xd[i];

@@ -9,7 +9,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use controller::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
-use controller::chain::{ChainInput, ChainLaw};
+use controller::chain::{ChainCommand, ChainInput, ChainLaw};
 use controller::law::{Command, ControlError, ControlLaw, LawInput};
 use controller::params::ParamTable;
 use hilo_wire::params::{ParamRequest, ParamResponse};
@@ -319,7 +319,20 @@ fn chain_bad_input<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
         );
         let a = *law.update(&good, 1e-3).unwrap();
         let b = *twin.update(&good, 1e-3).unwrap();
-        assert_eq!(a, b, "{}: state changed by bad input at k={k}", sc.name);
+        // Bit for bit: a task-space law's absent q_des is NaN, which is never `==`.
+        let bits = |c: &ChainCommand| {
+            c.tau
+                .iter()
+                .chain(&c.q_des)
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            bits(&a),
+            bits(&b),
+            "{}: state changed by bad input at k={k}",
+            sc.name
+        );
     }
 }
 
@@ -353,6 +366,7 @@ fn no_chain_law_update_allocates() {
         let n = match law {
             ChainLaws::FlPd(l) => chain_allocs(l, sc),
             ChainLaws::AdaptiveJoint(l) => chain_allocs(l, sc),
+            ChainLaws::Impedance(l) => chain_allocs(l, sc),
         };
         assert_eq!(n, 0, "{}: start()/update() allocated {n} times", sc.name);
     });
@@ -363,6 +377,7 @@ fn chain_laws_refuse_non_finite_input_and_change_nothing() {
     for_chain_laws(&mut |sc, law| match law {
         ChainLaws::FlPd(l) => chain_bad_input(l, sc),
         ChainLaws::AdaptiveJoint(l) => chain_bad_input(l, sc),
+        ChainLaws::Impedance(l) => chain_bad_input(l, sc),
     });
 }
 
@@ -374,12 +389,18 @@ fn chain_laws_declare_their_tunables_and_a_change_moves_the_torque() {
     for_chain_laws(&mut |sc, law| match law {
         ChainLaws::FlPd(l) => chain_tune(l, sc),
         ChainLaws::AdaptiveJoint(l) => chain_tune(l, sc),
+        ChainLaws::Impedance(l) => chain_tune(l, sc),
     });
 }
 
 fn chain_tune<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
     let names: Vec<&str> = law.tunables().iter().map(|t| t.name).collect();
-    assert!(names.starts_with(&["kp", "kd"]), "{}: {names:?}", sc.name);
+    // The gain on the error (fl-pd, adaptive-joint) or on s (impedance) comes first.
+    assert!(
+        names.starts_with(&["kp", "kd"]) || names.starts_with(&["ks", "lambda"]),
+        "{}: {names:?}",
+        sc.name
+    );
     let n = law.model().nv();
     let x = chain_input(sc, 10);
     let mut twin = law.clone();
@@ -396,12 +417,19 @@ fn chain_tune<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
     let got = law.param(0);
     assert!(
         (got - want).abs() <= 1e-12 * want,
-        "{}: kp {got} after setting {want}",
-        sc.name
+        "{}: {} {got} after setting {want}",
+        sc.name,
+        names[0]
     );
     let a = law.update(&x, 1e-3).unwrap().tau;
     let b = twin.update(&x, 1e-3).unwrap().tau;
-    assert_ne!(a[..n], b[..n], "{}: a new kp changed no torque", sc.name);
+    assert_ne!(
+        a[..n],
+        b[..n],
+        "{}: a new {} changed no torque",
+        sc.name,
+        names[0]
+    );
     if let Some(i) = names.iter().position(|t| *t == "gamma_scale") {
         law.set_param(i, 2.0);
         assert_eq!(law.param(i), 2.0, "{}", sc.name);
@@ -411,5 +439,32 @@ fn chain_tune<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
             "{}: Γ scaled",
             sc.name
         );
+    }
+}
+
+/// The n-joint impedance law in both its forms, on the Panda of `panda-fl-pd` (its
+/// state and tip), regulating to a point 5 cm off the start: no allocation, bad input
+/// refused, its tunables served.
+#[test]
+fn the_chain_impedance_law_allocates_nothing_and_refuses_bad_input() {
+    use controller::chain::{ChainImpedanceForm, ImpedanceN};
+    use shared::scenario::ReferenceModel;
+    ARMED.store(true, Ordering::Relaxed);
+    let sc = common::scenario("panda-fl-pd");
+    let model = sc.urdf.as_ref().unwrap().as_ref().clone();
+    let mut data = hilo_model::rbd::Data::new(&model);
+    hilo_model::rbd::forward_kinematics(&model, &mut data, sc.q0.as_slice());
+    let p = data.o_m_tip.p;
+    let rm = ReferenceModel {
+        mass: 1.0,
+        damping: 20.0,
+        stiffness: 100.0,
+    };
+    for form in [ChainImpedanceForm::Standard, ChainImpedanceForm::NoInertia] {
+        let law = ImpedanceN::new(model.clone(), &[5.0; 7], 10.0, &rm, [p.x + 0.05, p.y, p.z])
+            .with_form(form);
+        assert_eq!(chain_allocs(law.clone(), &sc), 0, "{form:?} allocated");
+        chain_bad_input(law.clone(), &sc);
+        chain_tune(law, &sc);
     }
 }
