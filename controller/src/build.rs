@@ -104,9 +104,16 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let tr = TaskTrajectory::from_config(&sc.trajectory, [x0[0], x0[1]])
                 .ok_or_else(|| unsupported(sc))?;
             let subtask = SubTaskLaw::from_config(&c.subtask());
-            let mut law =
-                AdaptiveTask::new(m.clone(), c.ks, c.lambda, c.kx, subtask, &c.adaptation, tr)
-                    .with_task_term(c.task_term());
+            let mut law = AdaptiveTask::new(
+                m.clone(),
+                c.ks.four(),
+                c.lambda,
+                c.kx,
+                subtask,
+                &c.adaptation,
+                tr,
+            )
+            .with_task_term(c.task_term());
             law.set_subtask_enabled(opts.subtask);
             Ok(v.visit(m, law))
         }
@@ -115,7 +122,7 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let TrajectoryConfig::Point { x } = sc.trajectory else {
                 return Err(unsupported(sc));
             };
-            let law = Impedance::new(m.clone(), c.ks, c.lambda, &c.reference_model(), x)
+            let law = Impedance::new(m.clone(), c.ks, c.lambda, &c.reference_model(), x.two())
                 .with_form(c.form());
             Ok(v.visit(m, law))
         }

@@ -50,16 +50,16 @@ impl TaskTrajectory {
                 approach_s,
             } => (
                 TaskShape::Cosine {
-                    offset: Vector2::from(*offset),
-                    amplitude: Vector2::from(*amplitude),
-                    omega: Vector2::from(*omega),
-                    phase: Vector2::from(*phase),
+                    offset: Vector2::from(offset.two()),
+                    amplitude: Vector2::from(amplitude.two()),
+                    omega: Vector2::from(omega.two()),
+                    phase: Vector2::from(phase.two()),
                 },
                 *approach_s,
             ),
             TrajectoryConfig::Point { x } => (
                 TaskShape::Point {
-                    x: Vector2::from(*x),
+                    x: Vector2::from(x.two()),
                 },
                 0.0,
             ),
@@ -158,8 +158,13 @@ mod tests {
             assert!(((c.x - a.x) / (2.0 * h) - b.xd).amax() < 1e-8, "t={t}");
             assert!(((c.xd - a.xd) / (2.0 * h) - b.xdd).amax() < 1e-8, "t={t}");
         }
-        let p = TaskTrajectory::from_config(&TrajectoryConfig::Point { x: [1.0, 2.0] }, [0.0; 2])
-            .unwrap();
+        let p = TaskTrajectory::from_config(
+            &TrajectoryConfig::Point {
+                x: [1.0, 2.0].into(),
+            },
+            [0.0; 2],
+        )
+        .unwrap();
         assert_eq!(p.at(3.0).x, Vector2::new(1.0, 2.0));
         assert_eq!(p.at(3.0).xd, Vector2::zeros());
     }

@@ -8,7 +8,7 @@ use serde::Deserialize;
 use crate::check::{Check, Checked};
 use crate::fallback::FallbackConfig;
 use crate::force::ExternalForceFile;
-use crate::law::{ControllerConfig, ControllerKind, SubTask};
+use crate::law::{ControllerConfig, ControllerKind};
 use crate::run::RunConfig;
 use crate::serde_error::{from_serde, TAGGED};
 use crate::trajectory::TrajectoryConfig;
@@ -252,6 +252,7 @@ impl ScenarioFile {
                 ),
             ));
         }
+        self.check_task_dim(c)?;
         if kind.is_task_space()
             && self.robot.model.is_none()
             && self.robot.name != RobotKind::Planar4
@@ -267,7 +268,10 @@ impl ScenarioFile {
             ));
         }
         let has_subtask = match &self.controller {
-            ControllerConfig::AdaptiveTask(a) => a.subtask() != SubTask::None,
+            ControllerConfig::AdaptiveTask(a) => {
+                a.check_robot(self.robot.model.is_some(), c)?;
+                a.has_subtask()
+            }
             _ => false,
         };
         if self.run.compare_without_subtask && !has_subtask {
@@ -277,6 +281,25 @@ impl ScenarioFile {
             ));
         }
         Ok(())
+    }
+
+    /// A task trajectory is the tip position: planar (x, y) on planar4, spatial
+    /// (x, y, z) on a URDF robot.
+    fn check_task_dim(&self, c: &Check) -> Checked {
+        let Some((dim, field)) = self.trajectory.task_dim() else {
+            return Ok(());
+        };
+        let (want, robot) = match self.robot.model {
+            Some(_) => (3, "a URDF robot's tip position is (x, y, z)"),
+            None => (2, "the planar arm's task is (x, y)"),
+        };
+        if dim == want {
+            return Ok(());
+        }
+        Err(c.err(
+            field,
+            format!("expected {want} values, found {dim} ({robot})"),
+        ))
     }
 
     /// The robot's parameters: `robot.params` as a preset name, a file (relative to
@@ -414,6 +437,61 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "t.toml: field `controller.kind`: unknown controller `magic` (known: fl-pd, adaptive-joint, adaptive-task, impedance, command)"
+        );
+    }
+
+    #[test]
+    fn task_trajectories_are_planar_or_spatial_as_written() {
+        use crate::task_vec::TaskVec;
+        let cos3 = "[trajectory]\nkind = \"task-cosine\"\noffset = [0.4, 0, 0.5]\namplitude = [0.1, 0.1, 0.05]";
+        let f = ScenarioFile::parse(cos3, "t.toml").unwrap();
+        let TrajectoryConfig::TaskCosine {
+            offset,
+            amplitude,
+            omega,
+            ..
+        } = f.trajectory
+        else {
+            panic!("{:?}", f.trajectory)
+        };
+        assert_eq!(offset.three(), [0.4, 0.0, 0.5]);
+        assert_eq!(amplitude.three(), [0.1, 0.1, 0.05]);
+        // An absent list is zeros of offset's length.
+        assert_eq!(omega, TaskVec::zeros(3));
+        let f =
+            ScenarioFile::parse("[trajectory]\nkind = \"point\"\nx = [1, 2, 3]", "t.toml").unwrap();
+        assert_eq!(
+            f.trajectory,
+            TrajectoryConfig::Point {
+                x: [1.0, 2.0, 3.0].into()
+            }
+        );
+        // The planar arm's task is (x, y): a 3-D one names the field.
+        let e = parsed(
+            "[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"point\"\nx = [1, 2, 3]",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `trajectory.x`: expected 2 values, found 3 (the planar arm's task is (x, y))"
+        );
+        let e = parsed(&format!("[controller]\nkind = \"adaptive-task\"\n{cos3}")).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("field `trajectory.offset`: expected 2 values, found 3"),
+            "{e}"
+        );
+        // Lists of one curve have one length; 1 or 4 entries are no task vector.
+        let e = parsed("[controller]\nkind = \"adaptive-task\"\n[trajectory]\nkind = \"task-cosine\"\noffset = [1, 2]\nomega = [1, 1, 1]")
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `trajectory.omega`: expected 2 values (as `offset`), found 3"
+        );
+        let e = parsed("[trajectory]\nkind = \"point\"\nx = [1, 2, 3, 4]").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: field `trajectory.x`: expected 2 or 3 values, found 4"
         );
     }
 

@@ -239,8 +239,9 @@ pub enum SubTaskKind {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveTaskConfig {
-    #[serde(default = "gains_20", deserialize_with = "per_joint")]
-    pub ks: [f64; 4],
+    /// K on s, one per joint (or one number for all).
+    #[serde(default = "joints_20")]
+    pub ks: Joints,
     #[serde(default = "lambda_5")]
     pub lambda: f64,
     /// Task-space stiffness through Jᵀ, N/m (0 = off).
@@ -252,6 +253,9 @@ pub struct AdaptiveTaskConfig {
     subtask_gain: Option<f64>,
     #[serde(default, deserialize_with = "some_exactly")]
     subtask_a: Option<[f64; 4]>,
+    /// k_l of the joint-range cost, `Ψ −= k_l ∇H` (URDF robots: their joint limits).
+    #[serde(default)]
+    joint_limit_gain: Option<f64>,
     #[serde(default)]
     gamma: Option<crate::values::Values>,
     #[serde(default)]
@@ -342,6 +346,41 @@ impl AdaptiveTaskConfig {
         }
     }
 
+    /// k_l of the joint-range sub-task (0: off).
+    pub fn joint_limit_gain(&self) -> f64 {
+        self.joint_limit_gain.unwrap_or(0.0)
+    }
+
+    /// Whether Ψ has a term (what `run.compare_without_subtask` switches off).
+    pub fn has_subtask(&self) -> bool {
+        self.subtask() != SubTask::None || self.joint_limit_gain() > 0.0
+    }
+
+    /// The settings only the planar arm's law has, or only a URDF robot's (`urdf`:
+    /// the scenario's robot is a URDF chain).
+    pub fn check_robot(&self, urdf: bool, c: &Check) -> Checked {
+        if urdf {
+            if self.subtask == SubTaskKind::Eq4 {
+                return Err(c.err(
+                    "controller.subtask",
+                    "`eq4` is the planar arm's Ψ (its a has 4 entries); a URDF robot has `manipulability`",
+                ));
+            }
+            if self.task_term != TaskTermKind::Kx {
+                return Err(c.err(
+                    "controller.task_term",
+                    "a URDF robot's law has the `kx` task term only",
+                ));
+            }
+        } else if self.joint_limit_gain.is_some() {
+            return Err(c.err(
+                "controller.joint_limit_gain",
+                "is for a URDF robot (the cost of its joint limits)",
+            ));
+        }
+        Ok(())
+    }
+
     /// The task-space term, with the seed term's default gains (10 each).
     pub fn task_term(&self) -> TaskTerm {
         let kr = self.kr.unwrap_or(10.0);
@@ -354,9 +393,12 @@ impl AdaptiveTaskConfig {
     }
 
     fn validate(&self, c: &Check) -> Checked {
-        c.gains("controller.ks", &self.ks)?;
+        c.gains("controller.ks", self.ks.as_slice())?;
         c.positive("controller.lambda", self.lambda)?;
         c.non_negative("controller.kx", self.kx)?;
+        if let Some(k) = self.joint_limit_gain {
+            c.non_negative("controller.joint_limit_gain", k)?;
+        }
         for (key, v) in [("controller.kr", self.kr), ("controller.kj", self.kj)] {
             if let Some(v) = v {
                 if self.task_term == TaskTermKind::Kx {
@@ -459,11 +501,13 @@ impl ControllerConfig {
         }
     }
 
-    /// The joint-space laws' gains fixed to the robot's `n` joints.
+    /// The per-joint gains (joint-space laws' K_P, K_D, adaptive-task's K) fixed to
+    /// the robot's `n` joints.
     pub fn size_for(&mut self, n: usize, c: &Check) -> Checked {
         let (kp, kd) = match self {
             ControllerConfig::FlPd(g) => (&mut g.kp, &mut g.kd),
             ControllerConfig::AdaptiveJoint(a) => (&mut a.kp, &mut a.kd),
+            ControllerConfig::AdaptiveTask(a) => return a.ks.size_for(n, "controller.ks", c),
             _ => return Ok(()),
         };
         kp.size_for(n, "controller.kp", c)?;

@@ -11,5 +11,6 @@ pub mod force;
 pub mod law;
 pub mod run;
 mod serde_error;
+pub mod task_vec;
 pub mod trajectory;
 pub mod values;

@@ -4,7 +4,8 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use serde::Deserialize;
 
-use crate::values::{exactly, joint_list, Joints};
+use crate::task_vec::TaskVec;
+use crate::values::{joint_list, Joints};
 
 use crate::check::{Check, Checked};
 
@@ -26,18 +27,20 @@ pub enum TrajectoryConfig {
     #[default]
     Hold,
     /// Task space: `x_d,i(t) = offset_i + amplitude_i cos(omega_i t + phase_i)`;
-    /// the seed's Type 1 and Type 2 (2.1.1, eq. 1) are presets of this.
+    /// the seed's Type 1 and Type 2 (2.1.1, eq. 1) are presets of this. Planar
+    /// (x, y) on planar4, spatial (x, y, z) on a URDF robot's tip.
     TaskCosine {
-        offset: [f64; 2],
-        amplitude: [f64; 2],
-        omega: [f64; 2],
-        phase: [f64; 2],
+        offset: TaskVec,
+        amplitude: TaskVec,
+        omega: TaskVec,
+        phase: TaskVec,
         /// Blend from the initial end-effector position onto the curve over this
         /// long (quintic, s; 0 = start on the curve's error directly).
         approach_s: f64,
     },
-    /// Task space: a constant point (impedance regulation: X_eq).
-    Point { x: [f64; 2] },
+    /// Task space: a constant point (impedance regulation: X_eq), 2 or 3 entries as
+    /// `TaskCosine`.
+    Point { x: TaskVec },
 }
 
 /// The table as written; `task-type1`/`task-type2` name the seed's curves.
@@ -64,21 +67,20 @@ enum TrajectoryFile {
         #[serde(default)]
         approach_s: f64,
     },
+    /// An absent amplitude, omega or phase is zeros of offset's length.
     TaskCosine {
-        #[serde(deserialize_with = "exactly")]
-        offset: [f64; 2],
-        #[serde(default, deserialize_with = "exactly")]
-        amplitude: [f64; 2],
-        #[serde(default, deserialize_with = "exactly")]
-        omega: [f64; 2],
-        #[serde(default, deserialize_with = "exactly")]
-        phase: [f64; 2],
+        offset: TaskVec,
+        #[serde(default)]
+        amplitude: Option<TaskVec>,
+        #[serde(default)]
+        omega: Option<TaskVec>,
+        #[serde(default)]
+        phase: Option<TaskVec>,
         #[serde(default)]
         approach_s: f64,
     },
     Point {
-        #[serde(deserialize_with = "exactly")]
-        x: [f64; 2],
+        x: TaskVec,
     },
 }
 
@@ -125,13 +127,16 @@ impl From<TrajectoryFile> for TrajectoryConfig {
                 omega,
                 phase,
                 approach_s,
-            } => TrajectoryConfig::TaskCosine {
-                offset,
-                amplitude,
-                omega,
-                phase,
-                approach_s,
-            },
+            } => {
+                let zeros = TaskVec::zeros(offset.dim());
+                TrajectoryConfig::TaskCosine {
+                    offset,
+                    amplitude: amplitude.unwrap_or(zeros),
+                    omega: omega.unwrap_or(zeros),
+                    phase: phase.unwrap_or(zeros),
+                    approach_s,
+                }
+            }
             TrajectoryFile::Point { x } => TrajectoryConfig::Point { x },
         }
     }
@@ -152,10 +157,10 @@ impl TrajectoryConfig {
     /// Seed 001 2.1.1 eq. 1, Type 1: x = 1 + 0.3 cos(πt), y = 3 + 0.3 sin(πt).
     pub fn task_type1() -> Self {
         TrajectoryConfig::TaskCosine {
-            offset: [1.0, 3.0],
-            amplitude: [0.3, 0.3],
-            omega: [PI, PI],
-            phase: [0.0, -FRAC_PI_2],
+            offset: [1.0, 3.0].into(),
+            amplitude: [0.3, 0.3].into(),
+            omega: [PI, PI].into(),
+            phase: [0.0, -FRAC_PI_2].into(),
             approach_s: 0.0,
         }
     }
@@ -163,10 +168,10 @@ impl TrajectoryConfig {
     /// Seed 001 2.1.1 eq. 1, Type 2: x = 1 + cos(0.2πt), y = 3.1 + 0.2 sin(πt).
     pub fn task_type2() -> Self {
         TrajectoryConfig::TaskCosine {
-            offset: [1.0, 3.1],
-            amplitude: [1.0, 0.2],
-            omega: [0.2 * PI, PI],
-            phase: [0.0, -FRAC_PI_2],
+            offset: [1.0, 3.1].into(),
+            amplitude: [1.0, 0.2].into(),
+            omega: [0.2 * PI, PI].into(),
+            phase: [0.0, -FRAC_PI_2].into(),
             approach_s: 0.0,
         }
     }
@@ -210,13 +215,35 @@ impl TrajectoryConfig {
                 phase,
                 approach_s,
             } => {
-                c.all_finite(&f("offset"), offset)?;
-                c.all_finite(&f("amplitude"), amplitude)?;
-                c.all_finite(&f("omega"), omega)?;
-                c.all_finite(&f("phase"), phase)?;
+                c.all_finite(&f("offset"), offset.as_slice())?;
+                for (k, v) in [("amplitude", amplitude), ("omega", omega), ("phase", phase)] {
+                    if v.dim() != offset.dim() {
+                        return Err(c.err(
+                            &f(k),
+                            format!(
+                                "expected {} values (as `offset`), found {}",
+                                offset.dim(),
+                                v.dim()
+                            ),
+                        ));
+                    }
+                    c.all_finite(&f(k), v.as_slice())?;
+                }
                 c.non_negative(&f("approach_s"), *approach_s)
             }
-            TrajectoryConfig::Point { x } => c.all_finite(&f("x"), x),
+            TrajectoryConfig::Point { x } => c.all_finite(&f("x"), x.as_slice()),
+        }
+    }
+
+    /// A task-space trajectory's dimension and the field that sets it (`offset` or
+    /// `x`); `None` for a joint-space one.
+    pub fn task_dim(&self) -> Option<(usize, &'static str)> {
+        match self {
+            TrajectoryConfig::TaskCosine { offset, .. } => {
+                Some((offset.dim(), "trajectory.offset"))
+            }
+            TrajectoryConfig::Point { x } => Some((x.dim(), "trajectory.x")),
+            TrajectoryConfig::JointCosine { .. } | TrajectoryConfig::Hold => None,
         }
     }
 }
