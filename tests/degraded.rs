@@ -227,3 +227,13 @@ fn panda_adaptive_joint_fails_without_adaptation() {
         "tracking.rms_joint_rad",
     );
 }
+
+#[test]
+fn panda_impedance_fails_without_inertia_compensation() {
+    check(
+        "panda-impedance",
+        "degrade",
+        "\"no-inertia\"",
+        "tracking.rms_model_m",
+    );
+}

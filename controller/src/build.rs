@@ -6,14 +6,15 @@ use shared::error::{HiloError, Result};
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
 use shared::scenario::{
-    AdaptationConfig, ControllerConfig as Law, FlPdForm, Scenario, TrajectoryConfig,
+    AdaptationConfig, ControllerConfig as Law, FlPdForm, ImpedanceConfig, Scenario,
+    TrajectoryConfig,
 };
 
 use hilo_model::rbd::Model;
 
 use crate::adaptive_joint::AdaptiveJoint;
 use crate::adaptive_task::AdaptiveTask;
-use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN, ImpedanceN};
+use crate::chain::{AdaptiveJointN, ChainImpedanceForm, ChainTrajectory, FlPdN, ImpedanceN};
 use crate::fl_pd::FlPd;
 use crate::impedance::Impedance;
 use crate::law::ControlLaw;
@@ -122,8 +123,14 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
             let TrajectoryConfig::Point { x } = sc.trajectory else {
                 return Err(unsupported(sc));
             };
-            let law = Impedance::new(m.clone(), c.ks, c.lambda, &c.reference_model(), x.two())
-                .with_form(c.form());
+            let law = Impedance::new(
+                m.clone(),
+                c.ks.four(),
+                c.lambda,
+                &c.reference_model(),
+                x.two(),
+            )
+            .with_form(c.form());
             Ok(v.visit(m, law))
         }
         (RobotParams::Quanser4(_), Law::AdaptiveTask(_) | Law::Impedance(_)) => {
@@ -168,6 +175,7 @@ pub fn chain_law(sc: &Scenario) -> Result<Option<ChainLaws>> {
             &g.adaptation,
             tr(),
         )))),
+        Law::Impedance(c) => chain_impedance(sc, model, c).map(|l| Some(ChainLaws::Impedance(l))),
         Law::Command(_) => Err(HiloError::config(
             &sc.file,
             "controller.command",
@@ -176,6 +184,28 @@ pub fn chain_law(sc: &Scenario) -> Result<Option<ChainLaws>> {
         )),
         _ => Err(unsupported(sc)),
     }
+}
+
+/// The n-joint impedance law on the scenario's 3-D point.
+fn chain_impedance(sc: &Scenario, model: &Model, c: &ImpedanceConfig) -> Result<ImpedanceN> {
+    let TrajectoryConfig::Point { x } = sc.trajectory else {
+        return Err(unsupported(sc));
+    };
+    let form = ChainImpedanceForm::from_form(c.form()).ok_or_else(|| {
+        HiloError::config(
+            &sc.file,
+            "controller.form",
+            "`seed-eq11` is the 4-DOF study of the printed eq. 11; a URDF chain runs `standard`",
+        )
+    })?;
+    Ok(ImpedanceN::new(
+        model.clone(),
+        c.ks.as_slice(),
+        c.lambda,
+        &c.reference_model(),
+        x.three(),
+    )
+    .with_form(form))
 }
 
 /// A combination the scenario's checks reject, reached by a scenario built in code.

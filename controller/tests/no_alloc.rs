@@ -256,8 +256,13 @@ fn non_finite_input_is_an_error_and_changes_nothing() {
     }
 }
 
-/// The URDF scenarios' n-joint laws (fl-pd, its degraded form, adaptive-joint).
-const CHAIN_SCENARIOS: &[&str] = &["panda-fl-pd", "panda-adaptive-joint", "ur5-fl-pd"];
+/// The URDF scenarios' n-joint laws (fl-pd, its degraded form, adaptive-joint, impedance).
+const CHAIN_SCENARIOS: &[&str] = &[
+    "panda-fl-pd",
+    "panda-adaptive-joint",
+    "ur5-fl-pd",
+    "panda-impedance",
+];
 
 /// Inputs of n joints along a plausible motion about the start configuration.
 fn chain_input(sc: &Scenario, k: usize) -> ChainInput {

@@ -8,7 +8,7 @@ use serde::Deserialize;
 use crate::check::{Check, Checked};
 use crate::fallback::FallbackConfig;
 use crate::force::ExternalForceFile;
-use crate::law::{ControllerConfig, ControllerKind};
+use crate::law::{ControllerConfig, ControllerKind, ImpedanceForm};
 use crate::run::RunConfig;
 use crate::serde_error::{from_serde, TAGGED};
 use crate::trajectory::TrajectoryConfig;
@@ -241,16 +241,27 @@ impl ScenarioFile {
         if self.robot.model.is_some()
             && !matches!(
                 kind,
-                ControllerKind::FlPd | ControllerKind::AdaptiveJoint | ControllerKind::Command
+                ControllerKind::FlPd
+                    | ControllerKind::AdaptiveJoint
+                    | ControllerKind::Impedance
+                    | ControllerKind::Command
             )
         {
             return Err(c.err(
                 "controller.kind",
                 format!(
-                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint or an external command do)",
+                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint, impedance or an external command do)",
                     kind.as_str()
                 ),
             ));
+        }
+        if let ControllerConfig::Impedance(i) = &self.controller {
+            if self.robot.model.is_some() && matches!(i.form(), ImpedanceForm::SeedEq11 { .. }) {
+                return Err(c.err(
+                    "controller.form",
+                    "`seed-eq11` is the planar arm's study of the printed eq. 11; a URDF robot runs `standard`",
+                ));
+            }
         }
         self.check_task_dim(c)?;
         if kind.is_task_space()

@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 use crate::adaptation::{AdaptationConfig, AdaptationFields};
 use crate::check::{Check, Checked};
-use crate::values::{per_joint, Joints};
+use crate::values::Joints;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControllerKind {
@@ -87,9 +87,6 @@ fn some_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 4
     crate::values::exactly(d).map(Some)
 }
 
-fn gains_20() -> [f64; 4] {
-    [20.0; 4]
-}
 fn joints_100() -> Joints {
     Joints::all(100.0)
 }
@@ -282,8 +279,9 @@ pub struct AdaptiveTaskConfig {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImpedanceConfig {
-    #[serde(default = "gains_20", deserialize_with = "per_joint")]
-    pub ks: [f64; 4],
+    /// K on s, one per joint (or one number for all).
+    #[serde(default = "joints_20")]
+    pub ks: Joints,
     #[serde(default = "lambda_5")]
     pub lambda: f64,
     #[serde(default = "model_mass")]
@@ -452,7 +450,7 @@ impl ImpedanceConfig {
     }
 
     fn validate(&self, c: &Check) -> Checked {
-        c.gains("controller.ks", &self.ks)?;
+        c.gains("controller.ks", self.ks.as_slice())?;
         c.positive("controller.lambda", self.lambda)?;
         if let Some(l2) = self.lambda2 {
             if self.form != ImpedanceFormKind::SeedEq11 {
@@ -508,6 +506,7 @@ impl ControllerConfig {
             ControllerConfig::FlPd(g) => (&mut g.kp, &mut g.kd),
             ControllerConfig::AdaptiveJoint(a) => (&mut a.kp, &mut a.kd),
             ControllerConfig::AdaptiveTask(a) => return a.ks.size_for(n, "controller.ks", c),
+            ControllerConfig::Impedance(i) => return i.ks.size_for(n, "controller.ks", c),
             _ => return Ok(()),
         };
         kp.size_for(n, "controller.kp", c)?;

@@ -296,8 +296,8 @@ mod tests {
             ),
             ("[robot]\ntip = \"x\"", "field `robot.tip`: needs `robot.urdf`"),
             (
-                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"panda_hand_tcp\"\n[controller]\nkind = \"impedance\"\n[trajectory]\nkind = \"point\"\nx = [1, 2]",
-                "field `controller.kind`: controller `impedance` does not run on a URDF robot",
+                "[robot]\nurdf = \"../models/panda.urdf\"\ntip = \"panda_hand_tcp\"\n[controller]\nkind = \"impedance\"\nform = \"seed-eq11\"\n[trajectory]\nkind = \"point\"\nx = [1, 2, 3]",
+                "field `controller.form`: `seed-eq11` is the planar arm's study",
             ),
             ("[run]\nsubsteps = -2", "field `run.substeps`: must be an integer ≥ 0, got -2"),
             ("[run]\nlockstep = 1", "field `run.lockstep`: expected true or false, found integer"),
