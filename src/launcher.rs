@@ -734,10 +734,12 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 
     let _ = std::fs::remove_dir_all(&dir);
     match s {
         Some(s) if code == 0 => Ok((s.manipulability.mean, s.plant.final_q)),
-        Some(s) => Err(HiloError::Io(
-            s.failure.unwrap_or_else(|| format!("exit code {code}")),
-        )),
-        None => Err(HiloError::Io("wrote no summary".into())),
+        Some(s) => Err(HiloError::SubRun {
+            reason: s.failure.unwrap_or_else(|| format!("exit code {code}")),
+        }),
+        None => Err(HiloError::SubRun {
+            reason: "wrote no summary".into(),
+        }),
     }
 }
 

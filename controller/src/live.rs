@@ -119,8 +119,10 @@ where
         if cli.live.resume {
             eprintln!("{name}: --resume: estimates are the law's own business here; ignored");
         }
-        let (model, law) = factory(&sc, &cli.user)
-            .map_err(|e| HiloError::Io(format!("{name}: cannot build the law: {e}")))?;
+        let (model, law) = factory(&sc, &cli.user).map_err(|e| HiloError::LawBuild {
+            role: name,
+            reason: e.to_string(),
+        })?;
         run_with(model, law, &sc, &cli.live)
     })
 }
@@ -928,9 +930,8 @@ impl<P: Served> Controller<P> {
             report.tracking.window_s
         );
         if let Some(path) = &args.common.report {
-            write_json(path, report).map_err(|e| {
-                HiloError::Io(format!("{}: cannot write report: {e}", path.display()))
-            })?;
+            write_json(path, report)
+                .map_err(|e| HiloError::file(path, "cannot write report", e))?;
         }
         Ok(())
     }

@@ -134,8 +134,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         }
     );
     if let Some(path) = &common.report {
-        write_json(path, &report)
-            .map_err(|e| HiloError::Io(format!("{}: cannot write report: {e}", path.display())))?;
+        write_json(path, &report).map_err(|e| HiloError::file(path, "cannot write report", e))?;
     }
     Ok(())
 }

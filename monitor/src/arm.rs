@@ -15,7 +15,7 @@ use hilo_model::model::{Planar4, Vec4};
 use hilo_model::params::{RobotKind, RobotParams};
 use plotters::prelude::*;
 
-use shared::error::{HiloError, Result};
+use shared::error::{BoxError, HiloError, Result};
 
 use crate::plot::{register_font, PALETTE};
 use crate::recording::Recording;
@@ -322,8 +322,8 @@ impl Scene {
     }
 }
 
-fn perr(path: &Path, e: impl std::fmt::Display) -> HiloError {
-    HiloError::Io(format!("{}: cannot draw: {e}", path.display()))
+fn perr(path: &Path, e: impl Into<BoxError>) -> HiloError {
+    HiloError::format(path, "cannot draw", e)
 }
 
 /// The GIF's palette (RGB triples): every colour the drawing uses and a ramp of greys
@@ -397,7 +397,7 @@ pub fn draw_arm(r: &Recording, out: &Path, name: &str) -> Result<Vec<std::path::
         let palette = gif_palette();
         let flat: Vec<u8> = palette.iter().flatten().copied().collect();
         let file = std::fs::File::create(&gif_path)
-            .map_err(|e| HiloError::Io(format!("{}: {e}", gif_path.display())))?;
+            .map_err(|e| HiloError::file(&gif_path, "cannot create", e))?;
         let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), w as u16, h as u16, &flat)
             .map_err(|e| perr(&gif_path, e))?;
         enc.set_repeat(gif::Repeat::Infinite)

@@ -18,7 +18,7 @@ use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
 use hdrhistogram::serialization::V2DeflateSerializer;
 use hdrhistogram::Histogram;
 
-use shared::error::{HiloError, Result};
+use shared::error::{BoxError, HiloError, Result};
 
 pub const TAG_ROUND_TRIP: &str = "round_trip";
 pub const TAG_COMPUTE: &str = "compute";
@@ -32,8 +32,8 @@ pub struct HlogWriter {
     pub intervals: u64,
 }
 
-fn err(path: &Path, e: impl std::fmt::Debug) -> HiloError {
-    HiloError::Io(format!("{}: histogram log: {e:?}", path.display()))
+fn err(path: &Path, e: impl Into<BoxError>) -> HiloError {
+    HiloError::format(path, "histogram log", e)
 }
 
 impl HlogWriter {

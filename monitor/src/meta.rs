@@ -163,10 +163,8 @@ pub fn message_counts(bytes: &[u8]) -> std::result::Result<BTreeMap<String, u64>
 
 /// `monitor info FILE.mcap`: the run's description and the message counts.
 pub fn info(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| HiloError::Io(format!("{}: cannot read: {e}", path.display())))?;
-    let bad =
-        |e: String| HiloError::Io(format!("{}: not a readable MCAP file: {e}", path.display()));
+    let bytes = std::fs::read(path).map_err(|e| HiloError::file(path, "cannot read", e))?;
+    let bad = |e: String| HiloError::format(path, "not a readable MCAP file", e);
     let counts = message_counts(&bytes).map_err(bad)?;
     let md = read_metadata(&bytes);
     let mut s = format!("{}\n", path.display());

@@ -18,7 +18,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use shared::error::{HiloError, Result};
+use shared::error::{BoxError, HiloError, Result};
 use shared::histogram::LatencyHistogram;
 
 use crate::recording::Recording;
@@ -107,8 +107,8 @@ fn decimate(p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     out
 }
 
-fn perr(path: &Path, e: impl std::fmt::Display) -> HiloError {
-    HiloError::Io(format!("{}: cannot draw: {e}", path.display()))
+fn perr(path: &Path, e: impl Into<BoxError>) -> HiloError {
+    HiloError::format(path, "cannot draw", e)
 }
 
 fn padded(lo: f64, hi: f64) -> (f64, f64) {
@@ -585,7 +585,7 @@ pub fn plot_recording(file: &Path, out: &Path, compare: Option<&Path>) -> Result
         Some(p) => Some(Recording::load(p)?),
         None => None,
     };
-    std::fs::create_dir_all(out).map_err(|e| HiloError::Io(format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out).map_err(|e| HiloError::file(out, "cannot create folder", e))?;
     let name = label_of(&r);
     let mut written = Vec::new();
     let mut put = |file: &str, fig: Figure| -> Result<()> {

@@ -19,7 +19,7 @@ use mcap::{WriteOptions, Writer};
 use serde::Serialize;
 
 use hilo_wire::messages::{PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
-use shared::error::{HiloError, Result};
+use shared::error::{BoxError, HiloError, Result};
 
 use crate::wire::{self, GapRec, PlantInfoRec, StateRec, StatsRec, TelemetryRec, TorqueRec};
 
@@ -37,8 +37,8 @@ pub struct Recorder {
     buf: Vec<u8>,
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> HiloError {
-    HiloError::Io(format!("{}: recording: {e}", path.display()))
+fn err(path: &Path, e: impl Into<BoxError>) -> HiloError {
+    HiloError::format(path, "recording", e)
 }
 
 impl Recorder {

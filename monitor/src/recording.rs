@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use shared::error::{HiloError, Result};
+use shared::error::{BoxError, HiloError, Result};
 
 use crate::wire::{self, GapRec, PlantInfoRec, StateRec, StatsRec, TelemetryRec, TorqueRec};
 
@@ -32,15 +32,12 @@ pub struct Recording {
 
 /// All messages in file order, undecoded beyond JSON.
 pub fn read_raw(path: &Path) -> Result<(Vec<RawMsg>, BTreeMap<String, String>)> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| HiloError::Io(format!("{}: cannot read: {e}", path.display())))?;
-    let bad = |e: &dyn std::fmt::Display| {
-        HiloError::Io(format!("{}: not a readable MCAP file: {e}", path.display()))
-    };
+    let bytes = std::fs::read(path).map_err(|e| HiloError::file(path, "cannot read", e))?;
+    let bad = |e: BoxError| HiloError::format(path, "not a readable MCAP file", e);
     let mut out = Vec::new();
-    for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(&e))? {
-        let m = m.map_err(|e| bad(&e))?;
-        let json: Value = serde_json::from_slice(&m.data).map_err(|e| bad(&e))?;
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(e.into()))? {
+        let m = m.map_err(|e| bad(e.into()))?;
+        let json: Value = serde_json::from_slice(&m.data).map_err(|e| bad(e.into()))?;
         out.push(RawMsg {
             topic: m.channel.topic.clone(),
             log_time: m.log_time,
@@ -74,9 +71,7 @@ impl Recording {
             metadata,
             ..Default::default()
         };
-        let bad = |topic: &str, e: serde_json::Error| {
-            HiloError::Io(format!("{}: {topic}: {e}", path.display()))
-        };
+        let bad = |topic: &str, e: serde_json::Error| HiloError::format(path, topic, e);
         for m in raw {
             let t = m.topic.as_str();
             match t {

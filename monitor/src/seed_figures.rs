@@ -122,7 +122,7 @@ pub const FIGURES: [SeedFigure; 11] = [
 
 /// Draw every seed figure whose recording is in `runs`; returns (written, skipped).
 pub fn draw_all(runs: &Path, out: &Path) -> Result<(Vec<String>, Vec<String>)> {
-    std::fs::create_dir_all(out).map_err(|e| HiloError::Io(format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out).map_err(|e| HiloError::file(out, "cannot create folder", e))?;
     let mut cache: BTreeMap<&str, Option<Recording>> = BTreeMap::new();
     let mut load = |name: &'static str| -> Result<Option<Recording>> {
         if let Some(r) = cache.get(name) {

@@ -35,7 +35,7 @@ pub const MIN_H: u16 = 24;
 const FRAME_NS: u64 = 100_000_000;
 
 fn io(e: std::io::Error) -> HiloError {
-    HiloError::Io(format!("terminal: {e}"))
+    HiloError::Terminal(e)
 }
 
 /// Run the view until the plant's final state (unless `--stay`), a signal, or `q`.

@@ -668,9 +668,8 @@ impl<'a, P: Physics> Plant<'a, P> {
             self.write_hist_log(path, report.loop_s);
         }
         if let Some(path) = &args.common.report {
-            write_json(path, report).map_err(|e| {
-                HiloError::Io(format!("{}: cannot write report: {e}", path.display()))
-            })?;
+            write_json(path, report)
+                .map_err(|e| HiloError::file(path, "cannot write report", e))?;
         }
         Ok(())
     }

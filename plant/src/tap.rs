@@ -107,7 +107,9 @@ impl Tap {
                 thread,
             }),
             Ok(Err(e)) => Err(e),
-            Err(_) => Err(HiloError::Io("the monitor tap thread died at start".into())),
+            Err(_) => Err(HiloError::ThreadDied {
+                thread: "monitor tap thread",
+            }),
         }
     }
 

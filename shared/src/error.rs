@@ -53,16 +53,50 @@ pub enum HiloError {
         #[source]
         source: std::io::Error,
     },
+    /// A file's content could not be encoded, decoded or drawn (a recording, a
+    /// histogram log, a plot): the bytes moved, but the format refused them.
+    #[error("{}: {action}: {}", .path.display(), one_line(&.source.to_string()))]
+    Format {
+        path: PathBuf,
+        /// What was being done, e.g. `not a readable MCAP file`, `cannot draw`.
+        action: String,
+        #[source]
+        source: BoxError,
+    },
+    /// A value could not be encoded for output (e.g. a JSON line on stdout).
+    #[error("cannot encode {what} as JSON: {source}")]
+    Encode {
+        what: &'static str,
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The terminal (raw mode, events, drawing) refused.
+    #[error("terminal: {0}")]
+    Terminal(#[source] std::io::Error),
+    /// A helper thread of this process ended before it reported ready.
+    #[error("the {thread} died at start")]
+    ThreadDied { thread: &'static str },
+    /// A controller's own factory could not build its law (the SDK's user code);
+    /// `reason` is the user's error, which need only be `Display`.
+    #[error("{role}: cannot build the law: {}", one_line(.reason))]
+    LawBuild { role: &'static str, reason: String },
+    /// A run this one started for itself (e.g. the comparison run with the sub-task
+    /// off) failed or wrote no summary; the caller says which run it was.
+    #[error("{}", one_line(.reason))]
+    SubRun { reason: String },
+    /// The contract crate refused: a session or service could not be set up, a port
+    /// failed, or a peer went away (`WireError::PeerGone`).
+    #[error(transparent)]
+    Wire(#[from] hilo_wire::WireError),
     /// An operating-system error with no better place to name.
     #[error("{0}")]
     System(#[from] std::io::Error),
-    /// Any other runtime failure, already phrased for the user.
-    #[error("{}", one_line(.0))]
-    Io(String),
     // Other crates' error types join here as `#[from]` variants (one line each, e.g.
-    // the contract crate's wire errors and the model crate's parameter errors); give
-    // each an arm in `exit_code` below.
+    // the model crate's parameter errors); give each an arm in `exit_code` below.
 }
+
+/// The cause of a [`HiloError::Format`]: whatever error type the format library has.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
 impl HiloError {
     pub fn config(
@@ -97,16 +131,53 @@ impl HiloError {
             source,
         }
     }
+    /// A file's content the format refused on `path`.
+    pub fn format(
+        path: impl Into<PathBuf>,
+        action: impl Into<String>,
+        source: impl Into<BoxError>,
+    ) -> Self {
+        HiloError::Format {
+            path: path.into(),
+            action: action.into(),
+            source: source.into(),
+        }
+    }
+    /// The message without the leading path, for callers that name the file
+    /// themselves (`File` and `Format` start with it; other variants do not).
+    pub fn without_path(&self) -> String {
+        match self {
+            HiloError::File { action, source, .. } => format!("{action}: {source}"),
+            HiloError::Format { action, source, .. } => {
+                format!("{action}: {}", one_line(&source.to_string()))
+            }
+            other => other.to_string(),
+        }
+    }
+    /// The role of the peer that went away, if that is what this error is.
+    pub fn gone_peer(&self) -> Option<&str> {
+        match self {
+            HiloError::PeerDied { role, .. } => Some(role),
+            HiloError::Wire(hilo_wire::WireError::PeerGone { role, .. }) => Some(role),
+            _ => None,
+        }
+    }
     /// Process exit code: 2 for bad input of any kind, 1 for runtime failures.
     pub fn exit_code(&self) -> i32 {
         match self {
             HiloError::Config { .. } | HiloError::Usage(_) | HiloError::Input { .. } => 2,
+            HiloError::Wire(e) => e.exit_code(),
             HiloError::Ipc { .. }
             | HiloError::PeerDied { .. }
             | HiloError::Spawn { .. }
             | HiloError::File { .. }
-            | HiloError::System(_)
-            | HiloError::Io(_) => 1,
+            | HiloError::Format { .. }
+            | HiloError::Encode { .. }
+            | HiloError::Terminal(_)
+            | HiloError::ThreadDied { .. }
+            | HiloError::LawBuild { .. }
+            | HiloError::SubRun { .. }
+            | HiloError::System(_) => 1,
         }
     }
 }
@@ -117,16 +188,6 @@ impl PartialEq for HiloError {
     fn eq(&self, other: &Self) -> bool {
         std::mem::discriminant(self) == std::mem::discriminant(other)
             && self.to_string() == other.to_string()
-    }
-}
-
-impl From<hilo_wire::WireError> for HiloError {
-    fn from(e: hilo_wire::WireError) -> Self {
-        if e.is_usage() {
-            HiloError::Usage(e.to_string())
-        } else {
-            HiloError::Io(e.to_string())
-        }
     }
 }
 
@@ -172,6 +233,44 @@ mod tests {
         assert!(matches!(e, HiloError::PeerDied { ref role, .. } if role == "plant"));
         assert_eq!(e.to_string(), "the plant died (went silent)");
         assert_eq!(e.exit_code(), 1);
+        assert_eq!(e.gone_peer(), Some("plant"));
+        let gone: HiloError = hilo_wire::WireError::PeerGone {
+            session: "s".into(),
+            role: "controller",
+        }
+        .into();
+        assert_eq!(gone.gone_peer(), Some("controller"));
+        assert_eq!(gone.exit_code(), 1);
+        assert_eq!(
+            HiloError::Terminal(std::io::Error::other("x")).gone_peer(),
+            None
+        );
+    }
+
+    #[test]
+    fn wire_errors_keep_their_type_and_exit_code() {
+        let bad: HiloError = hilo_wire::WireError::SessionName { name: "a b".into() }.into();
+        assert!(matches!(
+            bad,
+            HiloError::Wire(hilo_wire::WireError::SessionName { .. })
+        ));
+        assert_eq!(bad.exit_code(), 2, "a bad session name is bad input");
+        assert!(bad.to_string().starts_with("invalid session name `a b`"));
+    }
+
+    #[test]
+    fn format_errors_name_the_path_and_keep_the_cause() {
+        let e = HiloError::format("/x/run.mcap", "not a readable MCAP file", "bad\nmagic");
+        assert_eq!(
+            e.to_string(),
+            "/x/run.mcap: not a readable MCAP file: bad magic"
+        );
+        assert_eq!(e.without_path(), "not a readable MCAP file: bad magic");
+        assert_eq!(
+            e.source().map(|s| s.to_string()).as_deref(),
+            Some("bad\nmagic")
+        );
+        assert_eq!(e.exit_code(), 1);
     }
 
     #[test]
@@ -180,9 +279,10 @@ mod tests {
         let e = HiloError::file("/x/summary.json", "cannot write summary", io);
         assert_eq!(e.to_string(), "/x/summary.json: cannot write summary: gone");
         assert_eq!(e.source().map(|s| s.to_string()).as_deref(), Some("gone"));
+        assert_eq!(e.without_path(), "cannot write summary: gone");
         assert_ne!(
             e,
-            HiloError::Io(e.to_string()),
+            HiloError::Usage(e.to_string()),
             "same words, another variant"
         );
         let from: HiloError = std::io::Error::other("boom").into();

@@ -80,7 +80,7 @@ impl Input {
         let file = path.display().to_string();
         let rec = Recording::load(path).map_err(|e| ReplayError::Unreadable {
             file: file.clone(),
-            reason: strip_prefix(&e.to_string(), &file),
+            reason: e.without_path(),
         })?;
         let bytes = std::fs::read(path).map_err(|e| ReplayError::Unreadable {
             file: file.clone(),
@@ -182,12 +182,6 @@ impl Input {
             .map(str::to_string)
             .collect()
     }
-}
-
-/// A `HiloError::Io` message repeats the path: keep only the reason.
-fn strip_prefix(msg: &str, file: &str) -> String {
-    let m = msg.strip_prefix(file).unwrap_or(msg);
-    m.trim_start_matches(':').trim().to_string()
 }
 
 /// The scenario a replay runs, and the file the controller is started with.

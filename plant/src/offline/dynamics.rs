@@ -87,7 +87,10 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
             AnyRobot::Planar4(r) => evaluate(r, &input),
             AnyRobot::Quanser4(r) => evaluate(r, &input),
         };
-        let text = serde_json::to_string(&result).map_err(|e| HiloError::Io(e.to_string()))?;
+        let text = serde_json::to_string(&result).map_err(|source| HiloError::Encode {
+            what: "the result",
+            source,
+        })?;
         writeln!(out, "{text}")?;
         out.flush()?;
     }

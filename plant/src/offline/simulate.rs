@@ -121,8 +121,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         AnyRobot::Quanser4(r) => simulate(r, &plan, &mut out),
     };
     result
-        .and_then(|()| out.flush().map_err(HiloError::from))
-        .map_err(|e| HiloError::Io(format!("writing `{}`: {e}", args.out)))
+        .and_then(|()| out.flush())
+        .map_err(|e| HiloError::file(&args.out, "cannot write", e))
 }
 
 struct Plan {
@@ -139,7 +139,7 @@ fn simulate<R: RobotModel<TD, NP>, const TD: usize, const NP: usize>(
     r: &R,
     plan: &Plan,
     out: &mut impl Write,
-) -> Result<()> {
+) -> std::io::Result<()> {
     writeln!(out, "{CSV_HEADER}")?;
     let (mut q, mut qd) = (plan.q0, plan.qd0);
     for k in 0..=plan.steps {

@@ -38,7 +38,10 @@ pub fn run(file: &str, tip: Option<&str>) -> Result<()> {
         }
         let input = parse_line(&line, i + 1, model.nv())?;
         let result = evaluate(&model, &mut data, &input);
-        let text = serde_json::to_string(&result).map_err(|e| HiloError::Io(e.to_string()))?;
+        let text = serde_json::to_string(&result).map_err(|source| HiloError::Encode {
+            what: "the result",
+            source,
+        })?;
         writeln!(out, "{text}")?;
         out.flush()?;
     }

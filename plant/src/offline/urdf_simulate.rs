@@ -91,7 +91,7 @@ pub fn run(args: &SimulateArgs, file: &str, steps: u64) -> Result<()> {
         source,
     })?;
     let mut out = std::io::BufWriter::new(f);
-    let io = |e: std::io::Error| HiloError::Io(format!("writing `{}`: {e}", args.out));
+    let io = |e: std::io::Error| HiloError::file(&args.out, "cannot write", e);
     let header: Vec<String> = std::iter::once("t".to_string())
         .chain((1..=n).map(|i| format!("q{i}")))
         .chain((1..=n).map(|i| format!("qd{i}")))
