@@ -574,7 +574,7 @@ fn finish_run(
     } = ending;
     let mut summary = build_summary(args, sc, common, reports, wall_s, interrupted, &failure);
     // The eq. 4 objective aᵀq at the end (from the plant's final q).
-    let objective = |q: &[f64; 4]| match &sc.controller {
+    let objective = |q: &[f64]| match &sc.controller {
         shared::scenario::ControllerConfig::AdaptiveTask(a) => match a.subtask() {
             shared::scenario::SubTask::Linear { a, .. } => {
                 Some(a.iter().zip(q).map(|(a, q)| a * q).sum::<f64>())
@@ -710,7 +710,7 @@ fn check_expectations(sc: &Scenario, summary: &mut RunSummary) -> usize {
 
 /// The manipulability experiment's second run: the same scenario with Ψ = 0, in its
 /// own session; returns its mean manipulability and final q.
-fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, [f64; 4])> {
+fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, Vec<f64>)> {
     // Not the run's own folder name pattern (hilo-<session>-<pid>): that one is removed
     // by the run itself.
     let dir = std::env::temp_dir().join(format!("hilo-compare-{session}-{}", std::process::id()));

@@ -408,14 +408,29 @@ fn model_convergence(r: &Recording, title: &str) -> Figure {
     }
 }
 
+/// The recording's joint count (its states carry the run's n joints).
+fn joints_of(r: &Recording) -> usize {
+    r.states.first().map_or(0, |s| s.q.len())
+}
+
 pub fn joint_tracking(r: &Recording, title: &str) -> Figure {
     let mut curves = Vec::new();
-    for (j, &c) in PALETTE.iter().enumerate().take(4) {
-        curves.push(Curve::new(
-            format!("q{} desired", j + 1),
-            c,
-            r.telemetry.iter().map(|t| (t.t_sim, t.q_des[j])).collect(),
-        ));
+    for j in 0..joints_of(r) {
+        let c = PALETTE[j % PALETTE.len()];
+        // A task-space law has no joint reference: no desired curve, not a fake one.
+        if r.telemetry
+            .iter()
+            .any(|t| t.q_des.get(j).is_some_and(|x| x.is_finite()))
+        {
+            curves.push(Curve::new(
+                format!("q{} desired", j + 1),
+                c,
+                r.telemetry
+                    .iter()
+                    .filter_map(|t| t.q_des.get(j).map(|&q| (t.t_sim, q)))
+                    .collect(),
+            ));
+        }
         curves.push(
             Curve::new(
                 format!("q{}", j + 1),
@@ -435,11 +450,11 @@ pub fn joint_tracking(r: &Recording, title: &str) -> Figure {
 }
 
 pub fn joint_velocities(r: &Recording, title: &str) -> Figure {
-    let curves = (0..4)
+    let curves = (0..joints_of(r))
         .map(|j| {
             Curve::new(
                 format!("q̇{}", j + 1),
-                PALETTE[j],
+                PALETTE[j % PALETTE.len()],
                 r.states.iter().map(|s| (s.t_sim, s.qd[j])).collect(),
             )
         })
@@ -643,4 +658,62 @@ pub fn plot_recording(file: &Path, out: &Path, compare: Option<&Path>) -> Result
     written.push(p);
     written.extend(crate::arm::draw_arm(&r, out, &name)?);
     Ok(written)
+}
+
+#[cfg(test)]
+mod joint_figures {
+    use super::*;
+    use crate::wire::{StateRec, TelemetryRec};
+
+    /// A 7-joint recording of a task-space law: states carry 7 joints, telemetry no
+    /// joint reference.
+    fn seven_joints(q_des: Vec<f64>) -> Recording {
+        let states = (0..3)
+            .map(|k| StateRec {
+                seq: k,
+                t_sim: k as f64 * 1e-3,
+                q: (0..7).map(|j| j as f64 + k as f64).collect(),
+                qd: vec![0.5; 7],
+                ..Default::default()
+            })
+            .collect();
+        let telemetry = (0..3)
+            .map(|k| TelemetryRec {
+                seq: k,
+                t_sim: k as f64 * 1e-3,
+                q_des: q_des.clone(),
+                ..Default::default()
+            })
+            .collect();
+        Recording {
+            states,
+            telemetry,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn every_joint_of_an_n_joint_run_is_drawn() {
+        let r = seven_joints(Vec::new());
+        let labels: Vec<String> = joint_velocities(&r, "v")
+            .curves
+            .into_iter()
+            .map(|c| c.label)
+            .collect();
+        assert_eq!(labels.len(), 7, "{labels:?}");
+        assert_eq!(labels[6], "q̇7");
+        let tracking = joint_tracking(&r, "t");
+        assert_eq!(tracking.curves.len(), 7, "actual only: no joint reference");
+        assert!(tracking.curves.iter().all(|c| !c.label.contains("desired")));
+        assert_eq!(tracking.curves[6].points[2].1, 8.0, "q7 at the third state");
+    }
+
+    #[test]
+    fn a_joint_reference_gets_its_desired_curves() {
+        let r = seven_joints(vec![0.25; 7]);
+        let tracking = joint_tracking(&r, "t");
+        assert_eq!(tracking.curves.len(), 14);
+        assert_eq!(tracking.curves[12].label, "q7 desired");
+        assert_eq!(tracking.curves[12].points.len(), 3);
+    }
 }

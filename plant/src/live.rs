@@ -635,8 +635,8 @@ impl<'a, P: Physics> Plant<'a, P> {
             } else {
                 0.0
             },
-            final_q: first_four(self.model.q()),
-            final_qd: first_four(self.model.qd()),
+            final_q: self.model.q().to_vec(),
+            final_qd: self.model.qd().to_vec(),
             round_trip_ns: h.round_trip.summary(),
             transport_out_ns: h.transport_out.summary(),
             compute_ns: h.compute.summary(),
@@ -711,10 +711,4 @@ fn fill_stats(m: &mut StatsMsg, h: &Hists, c: &Counters, now: u64) {
     m.hist[stat::WAKE_LATENCY] = h.wake.summary().into();
     m.hist[stat::PERIOD_JITTER] = h.jitter.summary().into();
     m.hist[stat::COMPUTE] = h.compute.summary().into();
-}
-
-/// The report's `final_q`/`final_qd` carry four joints (the seed robots'); a longer
-/// chain's are the first four, the rest is in the recording's last state.
-fn first_four(x: &[f64]) -> [f64; 4] {
-    std::array::from_fn(|i| x.get(i).copied().unwrap_or(f64::NAN))
 }

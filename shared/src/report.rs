@@ -35,10 +35,11 @@ pub struct PlantReport {
     /// cycles / loop_s is the loop's throughput without the wait for a controller.
     #[serde(default)]
     pub loop_s: f64,
+    /// The plant's last state, one entry per joint of the run's robot (n of them).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
-    pub final_q: [f64; 4],
+    pub final_q: Vec<f64>,
     #[serde(deserialize_with = "nan_as_null::deserialize")]
-    pub final_qd: [f64; 4],
+    pub final_qd: Vec<f64>,
     pub round_trip_ns: Summary,
     pub transport_out_ns: Summary,
     /// `null` when nothing measured it (count 0): a command controller that writes no
@@ -281,9 +282,10 @@ impl PlantReport {
 pub mod nan_as_null {
     use serde::{Deserialize, Deserializer};
 
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 4], D::Error> {
-        let v: [Option<f64>; 4] = Deserialize::deserialize(d)?;
-        Ok(v.map(|x| x.unwrap_or(f64::NAN)))
+    /// A joint vector of any length (a report holds the run's n joints).
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        let v: Vec<Option<f64>> = Deserialize::deserialize(d)?;
+        Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
     }
 
     /// One number, `null` read as NaN (an absent figure, e.g. a joint error of a law
@@ -310,8 +312,8 @@ mod nan_tests {
         let r = PlantReport {
             cycles: 42,
             rejected_torques: 7,
-            final_q: [f64::NAN, 1.0, f64::INFINITY, -2.0],
-            final_qd: [f64::NAN; 4],
+            final_q: vec![f64::NAN, 1.0, f64::INFINITY, -2.0],
+            final_qd: vec![f64::NAN; 4],
             ..Default::default()
         };
         let text = serde_json::to_string(&r).unwrap();
@@ -328,7 +330,7 @@ mod nan_tests {
         let plant = PlantReport {
             cycles: 1000,
             deadline_misses: 3,
-            final_q: [0.5, f64::NAN, 0.0, 0.0],
+            final_q: vec![0.5, f64::NAN, 0.0, 0.0],
             ..Default::default()
         };
         let s = RunSummary {
@@ -348,5 +350,32 @@ mod nan_tests {
         assert_eq!(back.plant.final_q[0], 0.5);
         assert!(back.plant.final_q[1].is_nan());
         assert_eq!(back.lost_samples, 2);
+    }
+
+    #[test]
+    fn final_state_has_the_runs_joint_count() {
+        // A 7-joint run's report keeps all seven joints.
+        let q7: Vec<f64> = (0..7).map(|i| 0.1 * i as f64 - 0.2).collect();
+        let r = PlantReport {
+            final_q: q7.clone(),
+            final_qd: vec![0.0; 7],
+            ..Default::default()
+        };
+        let v = serde_json::to_value(&r).unwrap();
+        assert_eq!(v["final_q"].as_array().map(Vec::len), Some(7), "{v}");
+        let back: PlantReport = serde_json::from_value(v).unwrap();
+        assert_eq!(back.final_q, q7);
+        assert_eq!(back.final_qd.len(), 7);
+    }
+
+    #[test]
+    fn a_four_joint_report_of_before_still_reads() {
+        let mut v = serde_json::to_value(PlantReport::default()).unwrap();
+        v["final_q"] = serde_json::json!([0.1, 0.2, null, 0.4]);
+        v["final_qd"] = serde_json::json!([0.0, 0.0, 0.0, 0.0]);
+        let back: PlantReport = serde_json::from_value(v).unwrap();
+        assert_eq!(back.final_q.len(), 4);
+        assert_eq!((back.final_q[0], back.final_q[3]), (0.1, 0.4));
+        assert!(back.final_q[2].is_nan());
     }
 }
