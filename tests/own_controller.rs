@@ -20,7 +20,7 @@ fn own_controller() -> PathBuf {
         "build",
         "--quiet",
         "-p",
-        "own-controller",
+        "hilo-own-controller",
         "--bin",
         "own-controller",
     ]);
