@@ -75,6 +75,12 @@ fn check(mode: &str, v: &serde_json::Value, msgs: &[(String, serde_json::Value)]
         assert_eq!(s["q"].as_array().map(Vec::len), Some(7), "{s}");
         assert_eq!(s["qd"].as_array().map(Vec::len), Some(7), "{s}");
     }
+    // The summary's final state is the run's seven joints: the last recorded state's.
+    let last = &states.last().expect("states").1;
+    assert_eq!(v["final_q"].as_array().map(Vec::len), Some(7), "{v}");
+    assert_eq!(v["final_qd"].as_array().map(Vec::len), Some(7), "{v}");
+    assert_eq!(v["final_q"], last["q"], "final q");
+    assert_eq!(v["final_qd"], last["qd"], "final qd");
     let torques = msgs.iter().filter(|(t, _)| t == "/torque").count();
     // Lockstep: one answer per cycle. Paced: a late answer (a deadline miss on this
     // loaded machine) may be missing or recorded as stale; every accepted one is there.
