@@ -227,3 +227,18 @@ fn panda_adaptive_joint_fails_without_adaptation() {
         "tracking.rms_joint_rad",
     );
 }
+
+#[test]
+fn panda_adaptive_task_fails_without_adaptation() {
+    check("panda-adaptive-task", "gamma", "0.0", "tracking.rms_task_m");
+}
+
+#[test]
+fn panda_adaptive_task_fails_without_the_manipulability_subtask() {
+    check(
+        "panda-adaptive-task",
+        "subtask_gain",
+        "0.0",
+        "manipulability.mean_with_subtask",
+    );
+}

@@ -10,7 +10,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use controller::adaptive_joint::AdaptiveJoint;
-use controller::build::{chain_law, ChainLaws};
+use controller::build::{chain_law, BuildOptions, ChainLaws};
 use controller::chain::{AdaptiveJointN, ChainInput, ChainLaw, ChainTrajectory, FlPdN};
 use controller::fl_pd::FlPd;
 use controller::law::{ControlLaw, LawInput};
@@ -88,14 +88,22 @@ fn bench_closed<L: ControlLaw>(
 
 fn panda(c: &mut Criterion) {
     let mut g = c.benchmark_group("panda");
-    for (file, label) in [
-        ("panda-fl-pd", "update/fl-pd"),
-        ("panda-adaptive-joint", "update/adaptive-joint"),
+    let on = BuildOptions::default();
+    for (file, label, opts) in [
+        ("panda-fl-pd", "update/fl-pd", on),
+        ("panda-adaptive-joint", "update/adaptive-joint", on),
+        ("panda-adaptive-task", "update/adaptive-task", on),
+        (
+            "panda-adaptive-task",
+            "update/adaptive-task-no-subtask",
+            BuildOptions { subtask: false },
+        ),
     ] {
         let sc = scenario(file);
-        match chain_law(&sc).unwrap().unwrap() {
+        match chain_law(&sc, opts).unwrap().unwrap() {
             ChainLaws::FlPd(l) => bench_chain(&mut g, label, l, sc.q0.as_slice()),
             ChainLaws::AdaptiveJoint(l) => bench_chain(&mut g, label, l, sc.q0.as_slice()),
+            ChainLaws::AdaptiveTask(l) => bench_chain(&mut g, label, l, sc.q0.as_slice()),
         }
     }
     g.finish();

@@ -220,7 +220,7 @@ impl<R: RobotModel<2, NP>, const NP: usize> ControlLaw for AdaptiveTask<R, NP> {
     }
 }
 
-const TUNABLES: &[Tunable] = &[
+pub(crate) const TUNABLES: &[Tunable] = &[
     KS,
     LAMBDA,
     // k_x of the task term `k_x Jᵀe`.

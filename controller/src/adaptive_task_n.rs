@@ -22,6 +22,8 @@ use hilo_model::rbd::spatial::Vec3;
 use hilo_model::rbd::{self, Data, Hessian, Model, MAX_DOF, MAX_PARAMS};
 
 use crate::law::ControlError;
+
+mod access;
 use crate::subtask_n::{JointRangeCost, SubTaskGains};
 
 /// `det(JJᵀ)` at or below this is singular (w ≤ 1e-6 m²): no pseudo-inverse.

@@ -6,18 +6,23 @@ use shared::error::{HiloError, Result};
 use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
 use shared::params::RobotParams;
 use shared::scenario::{
-    AdaptationConfig, ControllerConfig as Law, FlPdForm, Scenario, TrajectoryConfig,
+    AdaptationConfig, AdaptiveTaskConfig, ControllerConfig as Law, FlPdForm, Scenario, SubTask,
+    ThetaHat0, TrajectoryConfig,
 };
 
-use hilo_model::rbd::Model;
+use hilo_model::rbd::{self, Data, Model};
 
 use crate::adaptive_joint::AdaptiveJoint;
 use crate::adaptive_task::AdaptiveTask;
-use crate::chain::{AdaptiveJointN, ChainTrajectory, FlPdN};
+use crate::adaptive_task_n::{AdaptiveTaskN, AdaptiveTaskNConfig};
+use crate::chain::{
+    AdaptiveJointN, AdaptiveTaskChain, ChainTaskTrajectory, ChainTrajectory, FlPdN,
+};
 use crate::fl_pd::FlPd;
 use crate::impedance::Impedance;
 use crate::law::ControlLaw;
 use crate::redundancy::SubTaskLaw;
+use crate::subtask_n::SubTaskGains;
 use crate::task_trajectory::TaskTrajectory;
 use crate::trajectory::JointTrajectory;
 
@@ -140,17 +145,18 @@ pub fn with_law<V: LawVisitor>(sc: &Scenario, opts: BuildOptions, v: V) -> Resul
 
 /// The n-joint laws a URDF robot runs (the variants are statically dispatched by
 /// whoever matches on them).
-// Both variants are large (each law owns its ~30 kB rbd workspace) and of similar size;
-// the value is built and moved once, at configure time.
+// Every variant is large (each law owns its ~30 kB rbd workspace); the value is built
+// and moved once, at configure time.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum ChainLaws {
     FlPd(FlPdN),
     AdaptiveJoint(AdaptiveJointN),
+    AdaptiveTask(AdaptiveTaskChain),
 }
 
 /// The scenario's law on its URDF chain; `Ok(None)` for a seed robot.
-pub fn chain_law(sc: &Scenario) -> Result<Option<ChainLaws>> {
+pub fn chain_law(sc: &Scenario, opts: BuildOptions) -> Result<Option<ChainLaws>> {
     let Some(model) = &sc.urdf else {
         return Ok(None);
     };
@@ -167,6 +173,11 @@ pub fn chain_law(sc: &Scenario) -> Result<Option<ChainLaws>> {
             &g.adaptation,
             tr(),
         )))),
+        Law::AdaptiveTask(c) => {
+            let mut law = adaptive_task_chain(sc, model, c)?;
+            law.set_subtask_enabled(opts.subtask);
+            Ok(Some(ChainLaws::AdaptiveTask(law)))
+        }
         Law::Command(_) => Err(HiloError::config(
             &sc.file,
             "controller.command",
@@ -175,6 +186,42 @@ pub fn chain_law(sc: &Scenario) -> Result<Option<ChainLaws>> {
         )),
         _ => Err(unsupported(sc)),
     }
+}
+
+/// adaptive-task on a URDF chain: the n-joint law (Θ̂ ∈ R^{10n}) on the scenario's
+/// 3-D tip curve, entered from the tip at q(0).
+fn adaptive_task_chain(
+    sc: &Scenario,
+    model: &Model,
+    c: &AdaptiveTaskConfig,
+) -> Result<AdaptiveTaskChain> {
+    let theta = model.parameters();
+    let theta_hat0 = match &c.adaptation.theta_hat0 {
+        ThetaHat0::Fraction(f) => theta.iter().map(|t| t * f).collect(),
+        ThetaHat0::Values(v) => v.clone(),
+    };
+    let manipulability = match c.subtask() {
+        SubTask::Manipulability { gain } => gain,
+        SubTask::None | SubTask::Linear { .. } => 0.0,
+    };
+    let cfg = AdaptiveTaskNConfig {
+        ks: c.ks.as_slice().to_vec(),
+        lambda: c.lambda,
+        kx: c.kx,
+        gamma: c.adaptation.gamma.clone(),
+        theta_hat0,
+        subtask: SubTaskGains {
+            manipulability,
+            joint_limits: c.joint_limit_gain(),
+        },
+    };
+    let law = AdaptiveTaskN::new(model.clone(), &cfg)
+        .map_err(|e| HiloError::config(&sc.file, "controller", e.to_string()))?;
+    let mut data = Data::new(model);
+    rbd::forward_kinematics(model, &mut data, sc.q0.as_slice());
+    let x0: [f64; 3] = data.o_m_tip.p.into();
+    let tr = ChainTaskTrajectory::from_config(&sc.trajectory, x0).ok_or_else(|| unsupported(sc))?;
+    Ok(AdaptiveTaskChain::new(law, tr))
 }
 
 /// A combination the scenario's checks reject, reached by a scenario built in code.

@@ -147,14 +147,15 @@ pub fn run(args: &LiveArgs) -> Result<()> {
             (_, None) => eprintln!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind().as_str()),
         }
     }
-    match chain_law(&sc)? {
-        Some(ChainLaws::FlPd(law)) => return serve_loop(Chain::new(law), &sc, args),
-        Some(ChainLaws::AdaptiveJoint(law)) => return serve_loop(Chain::new(law), &sc, args),
-        None => {}
-    }
     let opts = BuildOptions {
         subtask: !args.no_subtask,
     };
+    match chain_law(&sc, opts)? {
+        Some(ChainLaws::FlPd(law)) => return serve_loop(Chain::new(law), &sc, args),
+        Some(ChainLaws::AdaptiveJoint(law)) => return serve_loop(Chain::new(law), &sc, args),
+        Some(ChainLaws::AdaptiveTask(law)) => return serve_loop(Chain::new(law), &sc, args),
+        None => {}
+    }
     with_law(&sc, opts, Live { sc: &sc, args })?
 }
 
@@ -640,13 +641,22 @@ impl<L: ChainLaw> Served for Chain<L> {
         tel.seq = seq;
         tel.t_sim = self.input.t;
         tel.compute_ns = compute_ns;
+        // An absent joint reference is NaN in q_des and joint_err (as `fill_telemetry`).
+        let q_des = self.cmd.q_des.unwrap_or([f64::NAN; MAX_DOF]);
         let mut e = [0.0; MAX_DOF];
         for (i, e) in e[..n].iter_mut().enumerate() {
-            *e = self.cmd.q_des[i] - self.input.q[i];
+            *e = q_des[i] - self.input.q[i];
         }
-        tel.set_joints(&self.cmd.q_des[..n], &e[..n]);
-        rbd::forward_kinematics(model, &mut self.data, &self.cmd.q_des[..n]);
-        let xd = self.data.o_m_tip.p;
+        tel.set_joints(&q_des[..n], &e[..n]);
+        // A task-space law says what it aims at; for a joint-space law it is h(q_d).
+        let xd = match (self.cmd.x_des, self.cmd.q_des) {
+            (Some(xd), _) => xd,
+            (None, Some(qd)) => {
+                rbd::forward_kinematics(model, &mut self.data, &qd[..n]);
+                self.data.o_m_tip.p.into()
+            }
+            (None, None) => [f64::NAN; 3],
+        };
         // Last: the Jacobian's FK leaves the measured tip in data.
         rbd::tip_jacobian(model, &mut self.data, self.input.q());
         let x = self.data.o_m_tip.p;

@@ -256,8 +256,14 @@ fn non_finite_input_is_an_error_and_changes_nothing() {
     }
 }
 
-/// The URDF scenarios' n-joint laws (fl-pd, its degraded form, adaptive-joint).
-const CHAIN_SCENARIOS: &[&str] = &["panda-fl-pd", "panda-adaptive-joint", "ur5-fl-pd"];
+/// The URDF scenarios' n-joint laws (fl-pd, its degraded form, adaptive-joint,
+/// adaptive-task with and without its sub-task).
+const CHAIN_SCENARIOS: &[&str] = &[
+    "panda-fl-pd",
+    "panda-adaptive-joint",
+    "ur5-fl-pd",
+    "panda-adaptive-task",
+];
 
 /// Inputs of n joints along a plausible motion about the start configuration.
 fn chain_input(sc: &Scenario, k: usize) -> ChainInput {
@@ -326,7 +332,13 @@ fn chain_bad_input<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
 fn for_chain_laws(f: &mut dyn FnMut(&Scenario, ChainLaws)) {
     for name in CHAIN_SCENARIOS {
         let mut sc = common::scenario(name);
-        f(&sc, chain_law(&sc).unwrap().expect("a URDF scenario"));
+        let opts = BuildOptions::default();
+        f(&sc, chain_law(&sc, opts).unwrap().expect("a URDF scenario"));
+        if let shared::scenario::ControllerConfig::AdaptiveTask(_) = sc.controller {
+            // Ψ = 0 (the comparison run) skips the kinematic Hessian: count it too.
+            let off = BuildOptions { subtask: false };
+            f(&sc, chain_law(&sc, off).unwrap().unwrap());
+        }
         if let shared::scenario::ControllerConfig::FlPd(_) = sc.controller {
             // The degraded form runs another branch: count it too.
             let text = std::fs::read_to_string(
@@ -341,7 +353,7 @@ fn for_chain_laws(f: &mut dyn FnMut(&Scenario, ChainLaws)) {
             );
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
             sc = Scenario::from_toml_str(&text, name, Some(&dir)).unwrap();
-            f(&sc, chain_law(&sc).unwrap().unwrap());
+            f(&sc, chain_law(&sc, opts).unwrap().unwrap());
         }
     }
 }
@@ -353,6 +365,7 @@ fn no_chain_law_update_allocates() {
         let n = match law {
             ChainLaws::FlPd(l) => chain_allocs(l, sc),
             ChainLaws::AdaptiveJoint(l) => chain_allocs(l, sc),
+            ChainLaws::AdaptiveTask(l) => chain_allocs(l, sc),
         };
         assert_eq!(n, 0, "{}: start()/update() allocated {n} times", sc.name);
     });
@@ -363,6 +376,7 @@ fn chain_laws_refuse_non_finite_input_and_change_nothing() {
     for_chain_laws(&mut |sc, law| match law {
         ChainLaws::FlPd(l) => chain_bad_input(l, sc),
         ChainLaws::AdaptiveJoint(l) => chain_bad_input(l, sc),
+        ChainLaws::AdaptiveTask(l) => chain_bad_input(l, sc),
     });
 }
 
@@ -374,12 +388,18 @@ fn chain_laws_declare_their_tunables_and_a_change_moves_the_torque() {
     for_chain_laws(&mut |sc, law| match law {
         ChainLaws::FlPd(l) => chain_tune(l, sc),
         ChainLaws::AdaptiveJoint(l) => chain_tune(l, sc),
+        ChainLaws::AdaptiveTask(l) => chain_tune(l, sc),
     });
 }
 
 fn chain_tune<L: ChainLaw + Clone>(mut law: L, sc: &Scenario) {
     let names: Vec<&str> = law.tunables().iter().map(|t| t.name).collect();
-    assert!(names.starts_with(&["kp", "kd"]), "{}: {names:?}", sc.name);
+    // The 4-DOF kind's names, in its order.
+    let kind: &[&str] = match law.name() {
+        "adaptive-task" => &["ks", "lambda", "kx", "gamma_scale", "subtask_gain"],
+        _ => &["kp", "kd"],
+    };
+    assert!(names.starts_with(kind), "{}: {names:?}", sc.name);
     let n = law.model().nv();
     let x = chain_input(sc, 10);
     let mut twin = law.clone();

@@ -241,13 +241,16 @@ impl ScenarioFile {
         if self.robot.model.is_some()
             && !matches!(
                 kind,
-                ControllerKind::FlPd | ControllerKind::AdaptiveJoint | ControllerKind::Command
+                ControllerKind::FlPd
+                    | ControllerKind::AdaptiveJoint
+                    | ControllerKind::AdaptiveTask
+                    | ControllerKind::Command
             )
         {
             return Err(c.err(
                 "controller.kind",
                 format!(
-                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint or an external command do)",
+                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint, adaptive-task or an external command do)",
                     kind.as_str()
                 ),
             ));

@@ -214,7 +214,11 @@ impl ChainLaw for AdaptiveJointN {
         self.rate_norm = norm2.sqrt();
         self.q_last = x.q;
         self.s_last = Some(s);
-        self.cmd = ChainCommand { tau, q_des: d.q };
+        self.cmd = ChainCommand {
+            tau,
+            q_des: Some(d.q),
+            x_des: None,
+        };
         Ok(&self.cmd)
     }
 

@@ -95,7 +95,11 @@ impl ChainLaw for FlPdN {
             }
         }
         finite_n(&tau[..n])?;
-        self.cmd = ChainCommand { tau, q_des: d.q };
+        self.cmd = ChainCommand {
+            tau,
+            q_des: Some(d.q),
+            x_des: None,
+        };
         Ok(&self.cmd)
     }
 }

@@ -1,5 +1,6 @@
-//! Joint-space laws for any serial chain of n ≤ 16 joints, on the generic rigid-body
-//! algorithms of `hilo_model::rbd` (a URDF robot). The seed robots keep their
+//! Laws for any serial chain of n ≤ 16 joints, on the generic rigid-body algorithms
+//! of `hilo_model::rbd` (a URDF robot): joint space (fl-pd, adaptive-joint) and the
+//! adaptive task-space law on the tip position. The seed robots keep their
 //! closed-form, statically dispatched laws (`crate::fl_pd`, `crate::adaptive_joint`,
 //! on `Vec4`): these are separate implementations of the same formulas, so the 4-DOF
 //! numbers do not change and the closed forms keep their speed.
@@ -8,11 +9,15 @@
 //! time) `start` and `update` never allocate (controller/tests/no_alloc.rs).
 
 pub mod adaptive_joint;
+pub mod adaptive_task;
 pub mod fl_pd;
+pub mod task_trajectory;
 pub mod trajectory;
 
 pub use adaptive_joint::AdaptiveJointN;
+pub use adaptive_task::AdaptiveTaskChain;
 pub use fl_pd::FlPdN;
+pub use task_trajectory::ChainTaskTrajectory;
 pub use trajectory::ChainTrajectory;
 
 use hilo_model::rbd::{Model, MAX_DOF};
@@ -67,18 +72,24 @@ impl ChainInput {
     }
 }
 
-/// What an n-joint law commands: τ and the joint reference (leading n entries).
+/// What an n-joint law commands: τ (leading n entries) and the references it aims at,
+/// as [`crate::law::Command`]: a reference the law does not have is `None` (a
+/// task-space law has no joint reference, a joint-space law no tip target of its own).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChainCommand {
     pub tau: Jv,
-    pub q_des: Jv,
+    /// The joint reference q_d (leading n entries).
+    pub q_des: Option<Jv>,
+    /// The tip target x_d in the root frame.
+    pub x_des: Option<[f64; 3]>,
 }
 
 impl Default for ChainCommand {
     fn default() -> Self {
         ChainCommand {
             tau: [0.0; MAX_DOF],
-            q_des: [0.0; MAX_DOF],
+            q_des: None,
+            x_des: None,
         }
     }
 }
