@@ -2,6 +2,9 @@
 //! `crate::task_trajectory` (a cosine per coordinate x, y, z, or a constant point),
 //! entered by the same quintic blend from where the tip starts.
 
+// Index loops over x, y, z mirror the subscripts of the formulas.
+#![allow(clippy::needless_range_loop)]
+
 use shared::scenario::TrajectoryConfig;
 
 use crate::adaptive_task_n::TaskPoint;
@@ -99,7 +102,7 @@ mod tests {
             offset: [0.4, 0.1, 0.5].into(),
             amplitude: [0.1, 0.08, 0.05].into(),
             omega: [1.2, 1.2, 2.4].into(),
-            phase: [0.0, -1.5707963267948966, 0.3].into(),
+            phase: [0.0, -std::f64::consts::FRAC_PI_2, 0.3].into(),
             approach_s,
         }
     }
