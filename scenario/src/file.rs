@@ -244,13 +244,14 @@ impl ScenarioFile {
                 ControllerKind::FlPd
                     | ControllerKind::AdaptiveJoint
                     | ControllerKind::Impedance
+                    | ControllerKind::AdaptiveTask
                     | ControllerKind::Command
             )
         {
             return Err(c.err(
                 "controller.kind",
                 format!(
-                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint, impedance or an external command do)",
+                    "controller `{}` does not run on a URDF robot (fl-pd, adaptive-joint, adaptive-task, impedance or an external command do)",
                     kind.as_str()
                 ),
             ));

@@ -84,7 +84,7 @@ impl ImpedanceN {
     ) -> Self {
         // A task-space law has no joint reference: "absent", never a fake 0.
         let cmd = ChainCommand {
-            q_des: [f64::NAN; MAX_DOF],
+            x_des: Some(x_eq),
             ..ChainCommand::default()
         };
         ImpedanceN {
