@@ -167,3 +167,34 @@ fn manipulability_gradient_matches_finite_differences_of_w() {
         assert!(checked >= 10, "{name}: only {checked} non-singular samples");
     }
 }
+
+/// The O(n) gradient (no Hessian) equals the one traced from the n² Hessian columns,
+/// to rounding, at random non-singular configurations.
+#[test]
+fn manipulability_gradient_from_jacobian_equals_the_hessian_traces() {
+    let mut rng = Rng(0x13198a2e03707344);
+    for (name, model) in robots() {
+        let n = model.nv();
+        let (mut data, mut hs) = (Data::new(&model), Hessian::new(&model));
+        let mut checked = 0;
+        for _ in 0..200 {
+            let (q, qd) = (rng.vec(n, 2.5), rng.vec(n, 1.5));
+            let (g, gd, w) = gradient(&model, &mut data, &mut hs, &q, &qd);
+            if w < 1e-3 {
+                continue;
+            }
+            checked += 1;
+            rbd::position_jacobian(&model, &mut data, &q, &qd, &mut hs);
+            assert!(rbd::pseudo_inverse(&mut hs, 1e-14));
+            let (mut g2, mut gd2) = (vec![0.0; n], vec![0.0; n]);
+            let m = rbd::manipulability_gradient_from_jacobian(&hs, &mut g2, &mut gd2);
+            assert!((m.w - w).abs() <= 1e-15 * w, "{name}: w");
+            for (what, a, b) in [("∇w", &g2, &g), ("d/dt ∇w", &gd2, &gd)] {
+                let scale = amax(b.iter().copied());
+                let err = amax(a.iter().zip(b.iter()).map(|(x, y)| x - y));
+                assert!(err <= 1e-12 * scale, "{name}: {what} {a:?} vs {b:?}");
+            }
+        }
+        assert!(checked >= 50, "{name}: only {checked} non-singular samples");
+    }
+}

@@ -43,8 +43,8 @@ pub struct Hessian {
     pub jpinv: [Vec3; MAX_DOF],
     pub jpinv_dot: [Vec3; MAX_DOF],
     /// World unit twists `Sⱼ` and `Ṡⱼ`.
-    s: [Motion; MAX_DOF],
-    s_dot: [Motion; MAX_DOF],
+    pub(crate) s: [Motion; MAX_DOF],
+    pub(crate) s_dot: [Motion; MAX_DOF],
 }
 
 impl Hessian {

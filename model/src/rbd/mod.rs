@@ -16,8 +16,10 @@ pub mod energy;
 pub mod fk;
 pub mod hessian;
 pub mod jacobian;
+pub mod manipulability;
 pub mod model;
 pub mod regressor;
+pub mod regressor_products;
 pub mod rnea;
 pub mod spatial;
 
@@ -32,6 +34,8 @@ pub use hessian::{
     Manipulability,
 };
 pub use jacobian::{jacobian_time_variation, tip_jacobian};
+pub use manipulability::manipulability_gradient_from_jacobian;
 pub use model::{Frame, Joint, JointKind, JointLimits, Model, Shape, Visual, GRAVITY, MAX_DOF};
 pub use regressor::regressor;
+pub use regressor_products::{regressor_products, regressor_times, regressor_transpose_times};
 pub use rnea::{generalized_gravity, nonlinear_effects, rnea};
