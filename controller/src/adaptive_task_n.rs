@@ -183,11 +183,9 @@ impl AdaptiveTaskN {
     fn reference(&mut self, q: &[f64], qd: &[f64], target: &TaskPoint) -> Result<(), ControlError> {
         let n = self.n;
         let want_w = self.subtask_enabled && self.subtask.manipulability > 0.0;
-        if want_w {
-            rbd::position_hessian(&self.model, &mut self.data, q, qd, &mut self.hs);
-        } else {
-            rbd::position_jacobian(&self.model, &mut self.data, q, qd, &mut self.hs);
-        }
+        // The gradient needs only J_p, J̇_p and J⁺ (rbd::manipulability, O(n)), not the
+        // n² Hessian columns.
+        rbd::position_jacobian(&self.model, &mut self.data, q, qd, &mut self.hs);
         if !rbd::pseudo_inverse(&mut self.hs, SINGULAR_DET) {
             return Err(ControlError::Singular);
         }
@@ -196,7 +194,7 @@ impl AdaptiveTaskN {
         self.last.w = hs.det.sqrt();
         if want_w {
             let k = self.subtask.manipulability;
-            rbd::manipulability_gradient(hs, &mut psi[..n], &mut psi_d[..n]);
+            rbd::manipulability_gradient_from_jacobian(hs, &mut psi[..n], &mut psi_d[..n]);
             for i in 0..n {
                 psi[i] *= k;
                 psi_d[i] *= k;
@@ -265,28 +263,27 @@ impl AdaptiveTaskN {
         for ((s, v), r) in last.s.iter_mut().zip(qd).zip(&last.qr_d) {
             *s = v - r;
         }
-        rbd::regressor(
+        // τ = Y Θ̂ − K s + k_x Jᵀe and Θ̂̇ = −Γ Yᵀ s, with Y Θ̂ and Yᵀ s from the O(n)
+        // recursions (Y itself is never formed).
+        let (mut tau, mut rate) = ([0.0; MAX_DOF], [0.0; MAX_PARAMS]);
+        rbd::regressor_products(
             &self.model,
             &mut self.data,
             q,
             qd,
             &last.qr_d[..n],
             &last.qr_dd[..n],
+            &theta[..np],
+            &last.s[..n],
+            &mut tau[..n],
+            &mut rate[..np],
         );
-        let y = &self.data.y;
         let e = Vec3::from(last.e) * self.kx;
-        let mut tau = [0.0; MAX_DOF];
         for i in 0..n {
-            // Block (i, k) of Y is zero for k < i (body k is before joint i).
-            let yt: f64 = (10 * i..np).map(|c| y[(i, c)] * theta[c]).sum();
-            tau[i] = yt - self.ks[i] * last.s[i] + self.hs.jp[i].dot(&e);
+            tau[i] += -self.ks[i] * last.s[i] + self.hs.jp[i].dot(&e);
         }
-        // Θ̂̇ = −Γ Yᵀ s.
-        let mut rate = [0.0; MAX_PARAMS];
-        for (c, r) in rate[..np].iter_mut().enumerate() {
-            let rows = c / 10 + 1;
-            let ys: f64 = (0..rows).map(|i| y[(i, c)] * last.s[i]).sum();
-            *r = -self.gamma[c] * ys;
+        for (r, g) in rate[..np].iter_mut().zip(&self.gamma[..np]) {
+            *r *= -g;
         }
         if !(finite(&tau[..n]) && finite(&rate[..np])) {
             return Err(ControlError::NonFiniteOutput);

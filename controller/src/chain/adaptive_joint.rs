@@ -179,32 +179,27 @@ impl ChainLaw for AdaptiveJointN {
             qr_dd[i] = d.qdd[i] + self.lambda[i] * ed;
             s[i] = qr_d[i] - x.qd[i];
         }
-        rbd::regressor(
+        // τ = Y Θ̂ + K_D s and Θ̂̇ = Γ Yᵀ s from the O(n) recursions (Y is never formed).
+        let (mut tau, mut rate) = ([0.0; MAX_DOF], [0.0; MAX_PARAMS]);
+        rbd::regressor_products(
             &self.model,
             &mut self.data,
             x.q(),
             x.qd(),
             &qr_d[..n],
             &qr_dd[..n],
+            &theta_hat[..np],
+            &s[..n],
+            &mut tau[..n],
+            &mut rate[..np],
         );
-        let y = &self.data.y;
-        let mut tau = [0.0; MAX_DOF];
         for i in 0..n {
-            let mut acc = self.kd[i] * s[i];
-            for k in 0..np {
-                acc += y[(i, k)] * theta_hat[k];
-            }
-            tau[i] = acc;
+            tau[i] += self.kd[i] * s[i];
         }
         finite_n(&tau[..n])?;
-        let mut rate = [0.0; MAX_PARAMS];
         let mut norm2 = 0.0;
         for k in 0..np {
-            let mut acc = 0.0;
-            for i in 0..n {
-                acc += y[(i, k)] * s[i];
-            }
-            rate[k] = self.gamma[k] * acc;
+            rate[k] *= self.gamma[k];
             norm2 += rate[k] * rate[k];
         }
         finite_n(&rate[..np])?;
