@@ -17,9 +17,8 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     for (i, joint) in model.joints.iter().enumerate() {
         let x = joint.transform(q[i]);
         data.li_m_i[i] = x;
-        let sv = joint.subspace().scale(v[i]);
-        let vi = x.act_inv_motion(&v_p).add(&sv);
-        data.a[i] = vi.cross(&sv);
+        let vi = joint.add_s(&x.act_inv_motion(&v_p), v[i]);
+        data.a[i] = joint.cross_s(&vi, v[i]);
         let inertia = &joint.inertia;
         data.f[i] = vi.cross_force(&inertia.mul_motion(&vi));
         data.ia[i] = inertia.matrix();
@@ -28,10 +27,10 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     }
     // Pass 2: articulated inertias and bias forces, tip to root.
     for i in (0..n).rev() {
-        let s = model.joints[i].subspace();
-        let u_vec = data.ia[i].mul_motion(&s);
-        let d_inv = 1.0 / s.dot(&u_vec);
-        let u = tau[i] - s.dot(&data.f[i]);
+        let joint = &model.joints[i];
+        let u_vec = joint.mat6_s(&data.ia[i]);
+        let d_inv = 1.0 / joint.s_dot(&u_vec);
+        let u = tau[i] - joint.s_dot(&data.f[i]);
         data.u_vec[i] = u_vec;
         data.d_inv[i] = d_inv;
         data.u[i] = u;
@@ -48,11 +47,10 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     // Pass 3: accelerations, root to tip (gravity as a base acceleration of −g).
     let mut a_p = Motion::new(-model.gravity, Vec3::zeros());
     for (i, joint) in model.joints.iter().enumerate() {
-        let s = joint.subspace();
         let a_i = data.li_m_i[i].act_inv_motion(&a_p).add(&data.a[i]);
         let ddq = (data.u[i] - a_i.dot(&data.u_vec[i])) * data.d_inv[i];
         data.ddq[i] = ddq;
-        let a_i = a_i.add(&s.scale(ddq));
+        let a_i = joint.add_s(&a_i, ddq);
         data.a[i] = a_i;
         a_p = a_i;
     }

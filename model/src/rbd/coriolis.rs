@@ -43,15 +43,14 @@ pub(crate) fn reference_forward(
             data.li_m_i[i] = joint.transform(q[i]);
         }
         let x = &data.li_m_i[i];
-        let s = joint.subspace();
-        let sq = s.scale(qd[i]);
-        let sv = s.scale(v[i]);
-        let vi = x.act_inv_motion(&v_p).add(&sq);
-        let wi = x.act_inv_motion(&w_p).add(&sv);
-        let ai = x
-            .act_inv_motion(&a_p)
-            .add(&s.scale(a[i]))
-            .add(&vi.cross(&sv).add(&wi.cross(&sq)).scale(0.5));
+        let vi = joint.add_s(&x.act_inv_motion(&v_p), qd[i]);
+        let wi = joint.add_s(&x.act_inv_motion(&w_p), v[i]);
+        let ai = joint.add_s(&x.act_inv_motion(&a_p), a[i]).add(
+            &joint
+                .cross_s(&vi, v[i])
+                .add(&joint.cross_s(&wi, qd[i]))
+                .scale(0.5),
+        );
         data.v[i] = vi;
         data.w[i] = wi;
         data.a[i] = ai;
@@ -72,7 +71,7 @@ fn reference_backward(model: &Model, data: &mut Data) {
         data.f[i] = inertia.mul_motion(&data.a[i]).add(&gyro);
     }
     for i in (0..n).rev() {
-        data.tau[i] = model.joints[i].subspace().dot(&data.f[i]);
+        data.tau[i] = model.joints[i].s_dot(&data.f[i]);
         if i > 0 {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
             data.f[i - 1] = data.f[i - 1].add(&fp);

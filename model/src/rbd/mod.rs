@@ -22,6 +22,7 @@ pub mod regressor;
 pub mod regressor_products;
 pub mod rnea;
 pub mod spatial;
+pub mod subspace;
 
 pub use aba::aba;
 pub use coriolis::{coriolis_matrix, coriolis_times, reference_torque};

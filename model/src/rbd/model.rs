@@ -51,8 +51,9 @@ pub struct Joint {
     rot: [Mat3; 3],
     /// `Some(k)` if the axis is the unit vector e_k (every Panda joint is z, the
     /// UR5's y or z): the transform then needs no Rodrigues terms (Pinocchio's
-    /// revolute-X/Y/Z joint types).
-    unit_axis: Option<usize>,
+    /// revolute-X/Y/Z joint types), and products with S touch one entry
+    /// ([`super::subspace`]).
+    pub(super) unit_axis: Option<usize>,
 }
 
 impl Joint {

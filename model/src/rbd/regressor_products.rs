@@ -82,7 +82,7 @@ fn times_backward(model: &Model, data: &mut Data, theta: &[f64], out: &mut [f64]
         data.f[i] = inertia.mul_motion(&data.a[i]).add(&gyro);
     }
     for i in (0..n).rev() {
-        out[i] = model.joints[i].subspace().dot(&data.f[i]);
+        out[i] = model.joints[i].s_dot(&data.f[i]);
         if i > 0 {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
             data.f[i - 1] = data.f[i - 1].add(&fp);
@@ -94,9 +94,7 @@ fn times_backward(model: &Model, data: &mut Data, theta: &[f64], out: &mut [f64]
 fn transpose_pass(model: &Model, data: &Data, s: &[f64], out: &mut [f64]) {
     let mut om = Motion::ZERO;
     for (i, joint) in model.joints.iter().enumerate() {
-        om = data.li_m_i[i]
-            .act_inv_motion(&om)
-            .add(&joint.subspace().scale(s[i]));
+        om = joint.add_s(&data.li_m_i[i].act_inv_motion(&om), s[i]);
         let (vi, wi) = (&data.v[i], &data.w[i]);
         let base = a_transpose(&data.a[i], &om);
         let gw = a_transpose(wi, &vi.cross(&om));

@@ -44,13 +44,10 @@ pub(crate) fn rnea_with_gravity(
     for (i, joint) in model.joints.iter().enumerate() {
         let x = joint.transform(q[i]);
         data.li_m_i[i] = x;
-        let s = joint.subspace();
-        let sv = s.scale(v[i]);
-        let vi = x.act_inv_motion(&v_p).add(&sv);
-        let ai = x
-            .act_inv_motion(&a_p)
-            .add(&s.scale(a[i]))
-            .add(&vi.cross(&sv));
+        let vi = joint.add_s(&x.act_inv_motion(&v_p), v[i]);
+        let ai = joint
+            .add_s(&x.act_inv_motion(&a_p), a[i])
+            .add(&joint.cross_s(&vi, v[i]));
         let inertia = &joint.inertia;
         data.f[i] = inertia
             .mul_motion(&ai)
@@ -61,7 +58,7 @@ pub(crate) fn rnea_with_gravity(
     }
     for i in (0..n).rev() {
         let joint = &model.joints[i];
-        data.tau[i] = joint.subspace().dot(&data.f[i]);
+        data.tau[i] = joint.s_dot(&data.f[i]);
         if i > 0 {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
             data.f[i - 1] = data.f[i - 1].add(&fp);

@@ -338,24 +338,53 @@ impl Mat6 {
         }
     }
 
-    /// `X* M X⁻¹` for the placement `aMb` (M expressed in b → in a).
+    /// `X* M X⁻¹` for the placement `aMb` (M expressed in b → in a), M symmetric (its
+    /// diagonal blocks a, c symmetric, as every articulated inertia).
+    ///
+    /// With `T = [[1, 0], [P, 1]]` (`P = [p]×`) and the rotated blocks `a' = R a Rᵀ`,
+    /// `b' = R b Rᵀ`, `c' = R c Rᵀ`, the result is `T [[a', b'], [b'ᵀ, c']] Tᵀ`:
+    /// `[[a', b' − a'P], [·, c' + P b' + (P b')ᵀ − P a' P]]` (`b'ᵀP = −(P b')ᵀ` since
+    /// `Pᵀ = −P`). The products with P are cross products with p (row i of `a'P` is
+    /// `a'ᵢ × p` for a' symmetric), and a', c' only need their upper triangles.
     #[inline(always)]
     pub fn act(&self, x: &Se3) -> Mat6 {
         let r = &x.r;
-        let rt = r.transpose();
-        let a = r * self.a * rt;
-        let b = r * self.b * rt;
-        let c = r * self.c * rt;
-        let p = skew(&x.p);
-        // With T = [[1, 0], [P, 1]] (P = [p]×):  T [[a, b], [bᵀ, c]] Tᵀ.
-        let pa = p * a;
-        let bp = b - a * p;
+        let a = rotate_symmetric(&self.a, r);
+        let b = r * self.b * r.transpose();
+        let c = rotate_symmetric(&self.c, r);
+        let p = &x.p;
+        // a'P by rows, then P (a'P) and P b' by columns.
+        let ap = Mat3::from_rows(&[
+            a.row(0).transpose().cross(p).transpose(),
+            a.row(1).transpose().cross(p).transpose(),
+            a.row(2).transpose().cross(p).transpose(),
+        ]);
+        let cross_cols = |m: &Mat3| {
+            Mat3::from_columns(&[
+                p.cross(&m.column(0)),
+                p.cross(&m.column(1)),
+                p.cross(&m.column(2)),
+            ])
+        };
+        let pb = cross_cols(&b);
+        let pap = cross_cols(&ap);
         Mat6 {
             a,
-            b: bp,
-            c: c + p * b - b.transpose() * p - pa * p,
+            b: b - ap,
+            c: c + pb + pb.transpose() - pap,
         }
     }
+}
+
+/// `R S Rᵀ` for a symmetric S: `T = R S`, then the upper triangle of `T Rᵀ`, mirrored
+/// (45 products instead of 54, and an exactly symmetric result).
+#[inline(always)]
+fn rotate_symmetric(s: &Mat3, r: &Mat3) -> Mat3 {
+    let t = r * s;
+    let e =
+        |i: usize, j: usize| t[(i, 0)] * r[(j, 0)] + t[(i, 1)] * r[(j, 1)] + t[(i, 2)] * r[(j, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// A spatial inertia as its 10 independent numbers: `m`, `h = m c` and the symmetric
