@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # Builds scripts/bench_pinocchio.cpp against the headers and libraries of the `pin`
 # wheel (pip install pin cmeel-eigen cmeel-urdfdom-headers) and runs it on the Panda (tip panda_hand_tcp,
-# fingers locked), printing JSON medians (ns per call). Run it right after
-#   cargo bench -p hilo-model --bench rbd -- --warm-up-time 1 --measurement-time 3
-# to compare the two on the same machine state (docs/performance.md). No -march=native:
+# fingers locked), printing JSON medians (ns per call). scripts/bench_rbd_vs_pinocchio.sh
+# alternates it with hilo-model's same-method timer (docs/performance.md). No -march=native:
 # the Rust side is built for the default x86-64 target too.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-prefix="$(python3 -c 'import site; print(site.getsitepackages()[0])')/cmeel.prefix"
+# The Python whose site-packages hold the wheel: $PYTHON, else the repository's
+# .venv-pin (python3 -m venv .venv-pin && .venv-pin/bin/pip install pin cmeel-eigen
+# cmeel-urdfdom-headers; not committed), else python3 on PATH.
+python="${PYTHON:-}"
+if [ -z "$python" ]; then
+  if [ -x "$here/../.venv-pin/bin/python3" ]; then python="$here/../.venv-pin/bin/python3"; else python=python3; fi
+fi
+prefix="$("$python" -c 'import site; print(site.getsitepackages()[0])')/cmeel.prefix"
 [ -d "$prefix/include/pinocchio" ] || { echo "bench_pinocchio.sh: no Pinocchio headers under $prefix (pip install pin cmeel-eigen cmeel-urdfdom-headers)" >&2; exit 2; }
 [ -d "$prefix/include/eigen3" ] || { echo "bench_pinocchio.sh: no Eigen headers under $prefix (pip install cmeel-eigen)" >&2; exit 2; }
 out="${TMPDIR:-/tmp}/hilo-bench-pinocchio"
