@@ -23,16 +23,13 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
         data.ic[i] = SymInertia::from_inertia(&joint.inertia).act(&o);
     }
     let mut composite = SymInertia::ZERO;
-    // Column-major storage, column stride MAX_DOF: writing through the slice spares
-    // nalgebra's two-dimensional bounds check on each of the n² stores.
-    let m = data.m.as_mut_slice();
     for i in (0..n).rev() {
         composite = composite.add(&data.ic[i]);
         let f = composite.mul_motion(&s_world[i]);
         for (j, s_j) in s_world[..=i].iter().enumerate() {
             let mji = s_j.dot(&f);
-            m[i * MAX_DOF + j] = mji;
-            m[j * MAX_DOF + i] = mji;
+            data.m[(j, i)] = mji;
+            data.m[(i, j)] = mji;
         }
     }
 }
