@@ -279,8 +279,8 @@ impl AdaptiveTaskN {
             &mut rate[..np],
         );
         let e = Vec3::from(last.e) * self.kx;
-        for i in 0..n {
-            tau[i] += -self.ks[i] * last.s[i] + self.hs.jp[i].dot(&e);
+        for (i, t) in tau[..n].iter_mut().enumerate() {
+            *t += -self.ks[i] * last.s[i] + self.hs.jp[i].dot(&e);
         }
         for (r, g) in rate[..np].iter_mut().zip(&self.gamma[..np]) {
             *r *= -g;
