@@ -100,9 +100,19 @@ pub const MARGIN_SLACK_NS: u64 = 2_000;
 /// late tick) raises the margin at once to cover it (capped), so a machine that became
 /// loaded is followed within one tick; the recompute lowers it again when the window
 /// shows that was a one-off.
+///
+/// **Budgeted rule** ([`WakeMargin::budgeted`], the hybrid wait's): the same window,
+/// but the margin is the largest one whose *expected spin* over the window,
+/// `(1/N) Σ max(0, m − oᵢ)`, stays within a CPU budget per wake-up (and never above
+/// what the rule above would pick): on a machine whose overshoot tail is long, the
+/// margin covers the overshoots it can afford and the rest come late. It starts at
+/// the budget (a spin of at most the budget per wake-up) and is not raised by a late
+/// wake-up: raising it at once would spend the budget of a whole window on one outlier.
 #[derive(Clone, Debug)]
 pub struct WakeMargin {
     cap_ns: u64,
+    /// Expected spin per wake-up the margin may cost, ns (`None`: cover the tail).
+    budget_ns: Option<u64>,
     window: [u64; MARGIN_WINDOW],
     n: usize,
     margin_ns: u64,
@@ -113,10 +123,26 @@ impl WakeMargin {
     pub fn new(cap_ns: u64) -> WakeMargin {
         WakeMargin {
             cap_ns,
+            budget_ns: None,
             window: [0; MARGIN_WINDOW],
             n: 0,
             margin_ns: cap_ns,
         }
+    }
+
+    /// A margin whose expected spin per wake-up stays within `budget_ns` (never above
+    /// `cap_ns`); it starts at the budget.
+    pub fn budgeted(cap_ns: u64, budget_ns: u64) -> WakeMargin {
+        WakeMargin {
+            budget_ns: Some(budget_ns),
+            margin_ns: budget_ns.min(cap_ns),
+            ..WakeMargin::new(cap_ns)
+        }
+    }
+
+    /// The CPU budget per wake-up, ns, if this margin has one.
+    pub fn budget_ns(&self) -> Option<u64> {
+        self.budget_ns
     }
 
     /// How long before the tick to stop sleeping, ns.
@@ -135,22 +161,50 @@ impl WakeMargin {
     pub fn observe(&mut self, overshoot_ns: u64) {
         self.window[self.n] = overshoot_ns;
         self.n += 1;
-        if overshoot_ns > self.margin_ns {
+        if overshoot_ns > self.margin_ns && self.budget_ns.is_none() {
             self.margin_ns = Self::cover(overshoot_ns).min(self.cap_ns);
         }
         if self.n == MARGIN_WINDOW {
             self.n = 0;
             let mut w = self.window;
             w.sort_unstable();
-            self.margin_ns = Self::cover(w[MARGIN_WINDOW - MARGIN_RANK])
-                .max(MARGIN_MIN_NS)
-                .min(self.cap_ns);
+            let tail = Self::cover(w[MARGIN_WINDOW - MARGIN_RANK]).max(MARGIN_MIN_NS);
+            self.margin_ns = match self.budget_ns {
+                None => tail,
+                Some(b) => tail.min(affordable_margin(&w, b)).max(MARGIN_MIN_NS.min(b)),
+            }
+            .min(self.cap_ns);
         }
     }
 
     fn cover(o: u64) -> u64 {
         o.saturating_add(o / 8).saturating_add(MARGIN_SLACK_NS)
     }
+}
+
+/// The largest margin `m` whose mean spin over the `sorted` (ascending) overshoots,
+/// `S(m) = (1/N) Σ max(0, m − oᵢ)`, is at most `budget_ns`. `S` is continuous,
+/// increasing and linear between two overshoots: with the `k` smallest below `m`,
+/// `S(m) = (k·m − Σ_{i<k} oᵢ) / N`, so `S(m) = budget` at `m = (N·budget + Σ_{i<k} oᵢ) / k`;
+/// the answer is the first `k` whose solution lies at or below the `k+1`-th overshoot.
+/// A zero budget is a zero margin.
+pub fn affordable_margin(sorted: &[u64], budget_ns: u64) -> u64 {
+    let n = sorted.len() as u64;
+    if n == 0 || budget_ns == 0 {
+        // A zero budget means never spin, even where no overshoot was smaller.
+        return budget_ns;
+    }
+    let total = n.saturating_mul(budget_ns);
+    let mut below = 0u64;
+    for (k, &o) in sorted.iter().enumerate() {
+        below = below.saturating_add(o);
+        let m = total.saturating_add(below) / (k as u64 + 1);
+        match sorted.get(k + 1) {
+            Some(&next) if m > next => continue,
+            _ => return m,
+        }
+    }
+    unreachable!("the last overshoot always returns")
 }
 
 #[cfg(test)]
@@ -269,5 +323,68 @@ mod tests {
         let mut z = WakeMargin::new(0);
         overshoots(&mut z, 50_000, MARGIN_WINDOW);
         assert_eq!(z.margin_ns(), 0);
+    }
+
+    #[test]
+    fn affordable_margin_spends_exactly_the_budget() {
+        // Spin of a margin over a set of overshoots, the quantity being budgeted.
+        let spin = |o: &[u64], m: u64| {
+            o.iter().map(|&x| m.saturating_sub(x)).sum::<u64>() / o.len() as u64
+        };
+        // All equal: every wake-up spins m − o, so m = o + budget.
+        assert_eq!(affordable_margin(&[40_000; 8], 10_000), 50_000);
+        // Half at 20 µs, half at 300 µs: covering the slow half would cost ≥ 140 µs a
+        // wake-up; a 10 µs budget covers the fast half by 20 µs (spin ½·20 = 10).
+        let o = [20_000, 20_000, 300_000, 300_000];
+        let m = affordable_margin(&o, 10_000);
+        assert_eq!(m, 40_000);
+        assert_eq!(spin(&o, m), 10_000);
+        // A budget big enough to reach past the slow ones: (4·200 + 640) / 4 = 360 µs.
+        assert_eq!(affordable_margin(&o, 200_000), 360_000);
+        assert_eq!(spin(&o, 360_000), 200_000);
+        // A tiny budget spins only below the smallest overshoot; none, never.
+        assert_eq!(affordable_margin(&o, 1), 20_002);
+        assert_eq!(affordable_margin(&o, 0), 0);
+        assert_eq!(affordable_margin(&[], 7), 7);
+    }
+
+    #[test]
+    fn budgeted_margin_starts_at_the_budget_and_trades_the_tail_for_cpu() {
+        let mut m = WakeMargin::budgeted(500_000, 30_000);
+        assert_eq!(m.margin_ns(), 30_000);
+        assert_eq!(m.budget_ns(), Some(30_000));
+        // 90 % of sleeps overshoot by 40 µs, 10 % by 400 µs: the tail rule would spin
+        // ≈ 400 µs a tick; the budget covers the 40 µs ones by 33 µs (0.9·33.3 = 30).
+        overshoots(&mut m, 40_000, MARGIN_WINDOW - 26);
+        m.observe(450_000); // a late wake-up does not raise a budgeted margin
+        assert_eq!(m.margin_ns(), 30_000);
+        overshoots(&mut m, 400_000, 25);
+        let got = m.margin_ns();
+        let mut w = [40_000u64; MARGIN_WINDOW];
+        w[MARGIN_WINDOW - 26..].fill(400_000);
+        w[MARGIN_WINDOW - 1] = 450_000;
+        assert_eq!(got, affordable_margin(&w, 30_000));
+        assert!((73_000..74_000).contains(&got), "{got}");
+        // The unbudgeted rule on the same window covers the tail.
+        let mut t = WakeMargin::new(500_000);
+        for &o in &w {
+            t.observe(o);
+        }
+        assert_eq!(t.margin_ns(), 400_000 + 50_000 + MARGIN_SLACK_NS);
+    }
+
+    #[test]
+    fn budgeted_margin_never_exceeds_the_tail_rule_or_the_cap() {
+        // A quiet machine: the tail rule's margin is cheaper than the budget allows.
+        let mut m = WakeMargin::budgeted(500_000, 200_000);
+        overshoots(&mut m, 10_000, MARGIN_WINDOW);
+        assert_eq!(m.margin_ns(), 10_000 + 1_250 + MARGIN_SLACK_NS);
+        let mut c = WakeMargin::budgeted(50_000, 200_000);
+        assert_eq!(c.margin_ns(), 50_000, "starts at min(budget, cap)");
+        overshoots(&mut c, 100_000, MARGIN_WINDOW);
+        assert_eq!(c.margin_ns(), 50_000);
+        let mut z = WakeMargin::budgeted(500_000, 0);
+        overshoots(&mut z, 50_000, MARGIN_WINDOW);
+        assert_eq!(z.margin_ns(), 0, "a zero budget never spins");
     }
 }
