@@ -46,6 +46,10 @@ pub struct RunArgs {
     /// Hybrid wait: spin at most this long before blocking, µs (adapts below it).
     #[arg(long, value_name = "US", allow_negative_numbers = true)]
     pub spin_budget_us: Option<f64>,
+    /// Hybrid wait, paced: mean spin before each tick or state the wake-up margin may
+    /// cost, µs (default: 4 % of the period).
+    #[arg(long, value_name = "US", allow_negative_numbers = true)]
+    pub wake_budget_us: Option<f64>,
     /// Pin the plant to CPU 1 and the controller to CPU 0.
     #[arg(long)]
     pub pin: bool,
@@ -84,6 +88,7 @@ impl RunArgs {
             lockstep: self.lockstep,
             wait: self.wait,
             spin_budget_us: self.spin_budget_us,
+            wake_budget_us: self.wake_budget_us,
             cpu: None,
             fifo: self.fifo,
             mlock: self.mlock,

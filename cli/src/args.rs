@@ -25,6 +25,11 @@ pub enum WaitMode {
 
 /// `--spin-budget-us` when not given: the cap of the hybrid wait's spin, µs.
 pub const DEFAULT_SPIN_BUDGET_US: f64 = 50.0;
+/// `--wake-budget-us` when not given, as a fraction of the period: what the paced
+/// hybrid wait may spend spinning before each tick (plant) or state (controller), on
+/// average. 4 % of a core each leaves room under 10 % for the answer spin, the
+/// physics or law, the system calls and the monitor tap (docs/performance.md).
+pub const DEFAULT_WAKE_BUDGET_FRACTION: f64 = 0.04;
 
 impl WaitMode {
     pub fn as_str(&self) -> &'static str {
@@ -59,6 +64,10 @@ pub struct CommonArgs {
     /// Hybrid wait: spin at most this long before blocking, µs (adapts below it).
     #[arg(long, value_name = "US", allow_negative_numbers = true)]
     pub spin_budget_us: Option<f64>,
+    /// Hybrid wait, paced: the mean spin before each tick (plant) or state
+    /// (controller) the wake-up margin may cost, µs (default: 4 % of the period).
+    #[arg(long, value_name = "US", allow_negative_numbers = true)]
+    pub wake_budget_us: Option<f64>,
     /// Pin this process to CPU N.
     #[arg(long, value_name = "N")]
     pub cpu: Option<usize>,
@@ -98,7 +107,22 @@ impl CommonArgs {
             s.run.lockstep = true;
         }
         self.spin_budget_ns()?;
+        self.wake_budget_ns(s.run.period_ns())?;
         Ok(s)
+    }
+
+    /// The paced hybrid wait's spin budget per wake-up, ns (`--wake-budget-us`, else
+    /// [`DEFAULT_WAKE_BUDGET_FRACTION`] of `period_ns`).
+    pub fn wake_budget_ns(&self, period_ns: u64) -> Result<u64> {
+        match self.wake_budget_us {
+            None => Ok((period_ns as f64 * DEFAULT_WAKE_BUDGET_FRACTION) as u64),
+            Some(us) if us.is_finite() && (0.0..=1_000_000.0).contains(&us) => {
+                Ok((us * 1e3) as u64)
+            }
+            Some(us) => Err(HiloError::Usage(format!(
+                "--wake-budget-us {us}: must be ≥ 0 and ≤ 1000000"
+            ))),
+        }
     }
 
     /// The hybrid wait's spin cap, ns (`--spin-budget-us`, else the default).
@@ -131,6 +155,9 @@ impl CommonArgs {
         a.push(format!("--wait={}", self.wait.as_str()));
         if let Some(b) = self.spin_budget_us {
             a.push(format!("--spin-budget-us={b}"));
+        }
+        if let Some(b) = self.wake_budget_us {
+            a.push(format!("--wake-budget-us={b}"));
         }
         if self.mlock {
             a.push("--mlock".into());

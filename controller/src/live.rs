@@ -17,7 +17,7 @@ use shared::model::{RobotModel, Vec4, NDOF};
 use shared::report::{write_json, ControllerReport, Estimates};
 use shared::scenario::Scenario;
 use shared::signals;
-use shared::wait::SpinBudget;
+use shared::wait::{SpinBudget, WakeMargin};
 
 use crate::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor};
 use crate::chain::{ChainCommand, ChainInput, ChainLaw};
@@ -197,27 +197,53 @@ struct Ports {
 /// The hybrid wait for states. Lockstep (or before the first paced state): spin for
 /// the adaptive budget after the torque went out, then block. Paced: sleep until
 /// `margin` before the next state is due (the last tick + the tick interval seen on
-/// the wire), then spin until `after` past the due time, then block. Both budgets
-/// follow shared/src/wait.rs: `after` learns from when states arrive (after the torque
-/// went out, or after the due time), `margin` from this machine's sleep overshoot.
+/// the wire), then spin until `after` past the due time, then block. Both follow
+/// shared/src/wait.rs: `after` (a [`SpinBudget`]) learns from when states arrive
+/// (after the torque went out, or after the due time); `margin` (a budgeted
+/// [`WakeMargin`]) from how much earlier than the state's publication the sleep would
+/// have had to end: its overshoot less the plant's own lateness (`t_pub − due`), so a
+/// plant that came late asks the controller for less, and the mean spin before a
+/// state stays within the wake budget.
 struct Hybrid {
     after: SpinBudget,
-    margin: SpinBudget,
+    margin: WakeMargin,
     prev_seq: u64,
     prev_tick: u64,
     /// Tick interval of the paced plant, ns (0 = not known yet, or lockstep).
     period: u64,
+    spent: Spent,
+}
+
+/// Where the paced hybrid wait's CPU went (printed at the end of the run).
+#[derive(Default)]
+struct Spent {
+    /// Spinning for states (after the sleep, before blocking).
+    spin_ns: u64,
+    /// Waits that blocked on the event.
+    blocked: u64,
+    /// Sleeps that ended after the state was published.
+    late: u64,
 }
 
 impl Hybrid {
-    fn new(after_ns: u64, margin_ns: u64) -> Hybrid {
+    fn new(after_ns: u64, margin_cap_ns: u64, wake_budget_ns: u64) -> Hybrid {
         Hybrid {
             after: SpinBudget::new(after_ns),
-            margin: SpinBudget::new(margin_ns),
+            margin: WakeMargin::budgeted(margin_cap_ns, wake_budget_ns),
             prev_seq: 0,
             prev_tick: 0,
             period: 0,
+            spent: Spent::default(),
         }
+    }
+
+    /// The state `s` due at `due` came after a sleep that overshot by `overshoot`:
+    /// learn what margin would have caught its publication.
+    #[inline]
+    fn woke_for(&mut self, s: &StateMsg, due: u64, overshoot: u64) {
+        let plant_late = s.t_pub_ns.saturating_sub(due);
+        self.spent.late += (overshoot > self.margin.margin_ns() + plant_late) as u64;
+        self.margin.observe(overshoot.saturating_sub(plant_late));
     }
 
     /// When the state after `last` is due (0: not paced, or unknown).
@@ -227,6 +253,19 @@ impl Hybrid {
             return 0;
         }
         last.t_tick_ns + self.period
+    }
+
+    /// One line: how much of `cpu_pct` (over `wall_ns`) was the wait's spin.
+    fn print_spent(&self, cpu_pct: f64, wall_ns: u64) {
+        let sp = &self.spent;
+        eprintln!(
+            "controller: cpu {cpu_pct:.1} % of a core: state spin {:.1} % ({} waits blocked, {} woke after the state, margin now {} µs), rest {:.1} %",
+            shared::cpu::pct_of(sp.spin_ns, wall_ns),
+            sp.blocked,
+            sp.late,
+            self.margin.margin_ns() / 1000,
+            cpu_pct - shared::cpu::pct_of(sp.spin_ns, wall_ns),
+        );
     }
 
     /// A state arrived at `now` (`from`: the due time, or when the wait started).
@@ -267,6 +306,7 @@ fn open_ports(sess: &Session, common: &CommonArgs, sc: &Scenario) -> Result<Port
             WaitMode::Hybrid => Some(Hybrid::new(
                 common.spin_budget_ns()?,
                 (sc.run.spin_margin_us * 1e3) as u64,
+                common.wake_budget_ns(sc.run.period_ns())?,
             )),
             _ => None,
         },
@@ -301,7 +341,7 @@ fn next_state(
         Some(h) => {
             let due = h.due_after(rx);
             if due != 0 {
-                let wake = due.saturating_sub(h.margin.budget_ns());
+                let wake = due.saturating_sub(h.margin.margin_ns());
                 (wake, due, due.saturating_add(h.after.budget_ns()))
             } else {
                 let t = now_ns();
@@ -310,6 +350,10 @@ fn next_state(
         }
         None => (0, 0, 0),
     };
+    // Hybrid: the sleep's overshoot (learned from once the state is in) and when the
+    // spin began (counted until the state comes or the wait blocks).
+    let mut overshoot = None;
+    let mut spin_from = Some(now_ns());
     loop {
         let mut got = false;
         // Drain: if we fell behind, answer the newest state, not a stale one. Only the
@@ -323,7 +367,14 @@ fn next_state(
         }
         if got {
             if let Some(h) = &mut ports.hybrid {
-                h.arrived(rx, from, now_ns());
+                let now = now_ns();
+                if let Some(o) = overshoot {
+                    h.woke_for(rx, from, o);
+                }
+                if let Some(t) = spin_from {
+                    h.spent.spin_ns += now.saturating_sub(t);
+                }
+                h.arrived(rx, from, now);
             }
             return Ok(Next::State);
         }
@@ -331,9 +382,9 @@ fn next_state(
             // Paced hybrid: sleep until shortly before the state is due (once).
             if now_ns() < wake {
                 sleep_until_ns(wake);
-                if let Some(h) = &mut ports.hybrid {
-                    h.margin.observe(now_ns().saturating_sub(wake));
-                }
+                let t = now_ns();
+                overshoot = Some(t.saturating_sub(wake));
+                spin_from = Some(t);
             }
             wake = 0;
             continue;
@@ -345,6 +396,10 @@ fn next_state(
         };
         let check_now = match (&ports.state_listen, block) {
             (Some(l), true) => {
+                if let (Some(h), Some(t)) = (&mut ports.hybrid, spin_from.take()) {
+                    h.spent.spin_ns += now_ns().saturating_sub(t);
+                    h.spent.blocked += 1;
+                }
                 let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
                 true
             }
@@ -422,6 +477,9 @@ fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
     let outcome = c.serve(args);
     let mut report = c.report();
     report.cpu_pct = cpu.pct();
+    if let Some(h) = &c.ports.hybrid {
+        h.print_spent(report.cpu_pct, now_ns().saturating_sub(cpu.wall0()));
+    }
     c.write_report(&report, args)?;
     outcome
 }
@@ -987,4 +1045,59 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
     tel.manipulability = shared::model::manipulability(&model.jacobian(&x.q));
     tel.set_theta_hat(law.theta_hat());
     tel.theta_hat_dot_norm = law.theta_hat_dot_norm();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::wait::{affordable_margin, MARGIN_MIN_NS, MARGIN_SLACK_NS, MARGIN_WINDOW};
+
+    /// A paced state of tick `k` (1 ms period) published `late` after its tick.
+    fn state(k: u64, late: u64) -> StateMsg {
+        let mut s = StateMsg::zeroed();
+        s.seq = k;
+        s.t_tick_ns = k * 1_000_000;
+        s.t_pub_ns = s.t_tick_ns + late;
+        s
+    }
+
+    #[test]
+    fn the_margin_learns_the_overshoot_less_the_plants_lateness() {
+        // Sleeps overshoot by 70 µs, the plant publishes 30 µs after its tick: a
+        // margin of 40 µs would have caught every state (the raw overshoot would ask
+        // for 80 µs); the budget could buy 25 µs more, the tail rule caps it first.
+        let mut h = Hybrid::new(50_000, 500_000, 25_000);
+        assert_eq!(h.margin.margin_ns(), 25_000, "starts at the wake budget");
+        for k in 1..=MARGIN_WINDOW as u64 {
+            let s = state(k, 30_000);
+            h.woke_for(&s, s.t_tick_ns, 70_000);
+        }
+        assert_eq!(h.margin.margin_ns(), 40_000 + 5_000 + MARGIN_SLACK_NS);
+        assert_eq!(h.spent.late, MARGIN_WINDOW as u64, "the 25 µs start was late for all");
+        // A plant later than the controller's overshoot asks for no margin at all.
+        for k in 1..=MARGIN_WINDOW as u64 {
+            let s = state(k, 120_000);
+            h.woke_for(&s, s.t_tick_ns, 70_000);
+        }
+        assert_eq!(h.margin.margin_ns(), MARGIN_MIN_NS);
+        // Half the states 40 µs away, half 400 µs: the budget, not the tail, decides.
+        for k in 1..=MARGIN_WINDOW as u64 {
+            let s = state(k, 30_000);
+            h.woke_for(&s, s.t_tick_ns, if k % 2 == 0 { 70_000 } else { 430_000 });
+        }
+        let mut w = [40_000u64; MARGIN_WINDOW];
+        w[MARGIN_WINDOW / 2..].fill(400_000);
+        assert_eq!(h.margin.margin_ns(), affordable_margin(&w, 25_000));
+        assert_eq!(h.margin.margin_ns(), 90_000);
+    }
+
+    #[test]
+    fn the_tick_interval_is_read_off_consecutive_states() {
+        let mut h = Hybrid::new(50_000, 500_000, 25_000);
+        let (a, b) = (state(7, 0), state(8, 0));
+        h.arrived(&a, 0, 0);
+        assert_eq!(h.due_after(&a), 0, "one state: no period yet");
+        h.arrived(&b, 0, 0);
+        assert_eq!(h.due_after(&b), 9_000_000);
+    }
 }

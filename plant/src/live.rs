@@ -142,6 +142,20 @@ struct Counters {
     stalls: u64,
 }
 
+/// Where the loop thread's CPU went, as far as the loop can see without a system call:
+/// the spins are wall time on a busy core (docs/performance.md, "CPU cost").
+#[derive(Default)]
+struct Spent {
+    /// Spinning from the end of each tick's sleep to the tick.
+    tick_spin_ns: u64,
+    /// Spinning for the answer after publishing (before blocking, hybrid).
+    answer_spin_ns: u64,
+    /// Answer waits that blocked on the event.
+    blocked: u64,
+    /// Ticks whose sleep overshot the margin (late wake-ups).
+    late_ticks: u64,
+}
+
 /// What the run's options fix before the first cycle.
 struct Plan {
     period: u64,
@@ -149,6 +163,8 @@ struct Plan {
     deadline: u64,
     /// Cap of the wake-up margin, ns.
     margin: u64,
+    /// Hybrid: the mean spin per tick the margin may cost, ns (None: cover the tail).
+    wake_budget: Option<u64>,
     planned: u64,
     lockstep: bool,
     substeps: usize,
@@ -156,10 +172,11 @@ struct Plan {
 }
 
 impl Plan {
-    fn new(sc: &Scenario, args: &LiveArgs) -> Plan {
+    fn new(sc: &Scenario, args: &LiveArgs) -> Result<Plan> {
         let run = &sc.run;
         let period = run.period_ns();
-        Plan {
+        let common = &args.common;
+        Ok(Plan {
             period,
             dt: run.dt(),
             deadline: match args.deadline_us {
@@ -167,11 +184,15 @@ impl Plan {
                 None => (run.deadline_fraction * period as f64) as u64,
             },
             margin: (args.spin_margin_us.unwrap_or(run.spin_margin_us) * 1e3) as u64,
+            wake_budget: match common.wait {
+                WaitMode::Hybrid => Some(common.wake_budget_ns(period)?),
+                WaitMode::Spin | WaitMode::Event => None,
+            },
             planned: run.cycles(),
             lockstep: run.lockstep,
             substeps: run.substeps as usize,
             mode: if run.lockstep { "lockstep" } else { "paced" },
-        }
+        })
     }
 }
 
@@ -197,7 +218,7 @@ fn run_with<P: Physics>(model: P, sc: &Scenario, args: &LiveArgs) -> Result<()> 
     let common = &args.common;
     let sess = Session::join(&common.session, "plant")?;
     let ports = open_ports(&sess, common.wait, common.spin_budget_ns()?)?;
-    let plan = Plan::new(sc, args);
+    let plan = Plan::new(sc, args)?;
     let run_id = now_ns();
     // The tap publishes the info (latched) and feeds the monitors; it starts before this
     // thread pins itself, so it stays an ordinary thread (plant/src/tap.rs).
@@ -212,6 +233,11 @@ fn run_with<P: Physics>(model: P, sc: &Scenario, args: &LiveArgs) -> Result<()> 
     let tap_stats = p.publish_final();
     let mut report = p.report(interrupted, steal0, wall0, tap_stats);
     report.cpu_pct = cpu.pct();
+    p.print_spent(
+        report.cpu_pct,
+        now_ns().saturating_sub(cpu.wall0()),
+        tap_stats,
+    );
     p.write_outputs(&report, args)
 }
 
@@ -233,6 +259,7 @@ struct Plant<'a, P> {
     force: ForceProfile,
     h: Hists,
     c: Counters,
+    spent: Spent,
     stats_msg: StatsMsg,
     /// How long before each tick the sleep ends (learned from its overshoots).
     margin: WakeMargin,
@@ -265,7 +292,11 @@ impl<'a, P: Physics> Plant<'a, P> {
             cycle: PlantCycle::new(run_id, plan.lockstep, PlantTiming::default(), now),
             flags_now: if plan.lockstep { flags::LOCKSTEP } else { 0 },
             force: ForceProfile::new(&sc.external_force),
-            margin: WakeMargin::new(plan.margin),
+            // Hybrid trades late ticks for CPU; spin and event cover the overshoot tail.
+            margin: match plan.wake_budget {
+                Some(b) => WakeMargin::budgeted(plan.margin, b),
+                None => WakeMargin::new(plan.margin),
+            },
             model,
             sc,
             plan,
@@ -276,6 +307,7 @@ impl<'a, P: Physics> Plant<'a, P> {
             rx: TorqueMsg::zeroed(),
             h: Hists::default(),
             c: Counters::default(),
+            spent: Spent::default(),
             stats_msg: StatsMsg::zeroed(role::PLANT),
             t0: 0,
             w_prev: 0,
@@ -334,10 +366,13 @@ impl<'a, P: Physics> Plant<'a, P> {
             return 0;
         }
         let t_k = self.t0 + seq * self.plan.period;
-        let woke = sleep_then_spin_until(t_k, self.margin.margin_ns());
+        let margin = self.margin.margin_ns();
+        let woke = sleep_then_spin_until(t_k, margin);
         if let Some(o) = woke.overshoot_ns {
             self.margin.observe(o);
+            self.spent.late_ticks += (o > margin) as u64;
         }
+        self.spent.tick_spin_ns += woke.spun_ns;
         let w = woke.at_ns;
         let late = w - t_k;
         self.h.wake.record(late);
@@ -394,10 +429,12 @@ impl<'a, P: Physics> Plant<'a, P> {
                     // The wait since the state went out (re-sends included).
                     b.observe(self.prev_rtt);
                 }
+                self.count_answer_spin(first_send, spin_until, now_ns());
                 return Ok(true);
             }
             let now = now_ns();
             if now >= due {
+                self.count_answer_spin(first_send, spin_until, now);
                 return Ok(true);
             }
             if signals::stop_requested() {
@@ -415,21 +452,35 @@ impl<'a, P: Physics> Plant<'a, P> {
                 self.send_state()?;
                 last_send = self.state.t_pub_ns;
             }
-            self.idle(now < spin_until);
+            self.spent.blocked += self.idle(now < spin_until) as u64;
         }
+    }
+
+    /// The answer wait's spin: all of it spinning, up to `spin_until` hybrid.
+    #[inline]
+    fn count_answer_spin(&mut self, from: u64, spin_until: u64, end: u64) {
+        let spun = match (&self.ports.hybrid, &self.ports.torque_listen) {
+            (Some(_), _) => end.min(spin_until),
+            (None, Some(_)) => from,
+            (None, None) => end,
+        };
+        self.spent.answer_spin_ns += spun.saturating_sub(from);
     }
 
     /// Between polls: block on the torque event, or spin (sleep before the first
     /// answer: nobody is in a hurry, don't burn a core). Hybrid: spin while `in_budget`.
-    fn idle(&self, in_budget: bool) {
+    /// True when it blocked on the event.
+    fn idle(&self, in_budget: bool) -> bool {
         match &self.ports.torque_listen {
             Some(_) if in_budget => std::hint::spin_loop(),
             Some(l) => {
                 let _ = l.timed_wait(|_| {}, Duration::from_millis(10));
+                return true;
             }
             None if self.cycle.is_handshake() => std::thread::sleep(Duration::from_micros(100)),
             None => std::hint::spin_loop(),
         }
+        false
     }
 
     fn drain_torques(&mut self) {
@@ -610,6 +661,25 @@ impl<'a, P: Physics> Plant<'a, P> {
         fill_stats(&mut self.stats_msg, &self.h, &self.c, now_ns());
         let _ = session::send(&self.ports.stats, self.stats_msg);
         tap_stats
+    }
+
+    /// One line: where the CPU of `cpu_pct` (of `wall_ns`) went (the spins, the tap
+    /// thread, the rest: physics, messages, system calls and wake-ups).
+    fn print_spent(&self, cpu_pct: f64, wall_ns: u64, tap: TapStats) {
+        let sp = &self.spent;
+        let pct = |ns: u64| shared::cpu::pct_of(ns, wall_ns);
+        let (tick, answer, tap_pct) = (
+            pct(sp.tick_spin_ns),
+            pct(sp.answer_spin_ns),
+            pct(tap.cpu_ns),
+        );
+        eprintln!(
+            "plant: cpu {cpu_pct:.1} % of a core: tick spin {tick:.1} % ({} late ticks, margin now {} µs), answer spin {answer:.1} % ({} waits blocked), tap {tap_pct:.1} %, rest {:.1} %",
+            sp.late_ticks,
+            self.margin.margin_ns() / 1000,
+            sp.blocked,
+            cpu_pct - tick - answer - tap_pct,
+        );
     }
 
     fn report(&self, interrupted: bool, steal0: u64, wall0: u64, tap: TapStats) -> PlantReport {

@@ -63,6 +63,8 @@ pub struct TapStats {
     pub batches: u64,
     /// Messages the hot loop could not hand over (ring full): monitors see them as gaps.
     pub dropped: u64,
+    /// CPU time the tap thread used over its life, ns (part of the plant's CPU).
+    pub cpu_ns: u64,
 }
 
 /// The hot loop's end of the tap.
@@ -234,6 +236,7 @@ impl Relay {
             self.flush();
         }
         self.latch();
+        self.stats.cpu_ns = shared::cpu::thread_cpu_ns();
         self.stats
     }
 

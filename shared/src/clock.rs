@@ -44,6 +44,9 @@ pub struct Woke {
     /// How late the sleep itself woke (woke − asked), ns; `None` if it did not sleep
     /// (already within the margin). What a wake-up margin must cover.
     pub overshoot_ns: Option<u64>,
+    /// How long it spun after the sleep (or without one) until the deadline, ns: the
+    /// CPU the margin cost this time.
+    pub spun_ns: u64,
 }
 
 /// Sleep until shortly before `t_ns` (by `margin_ns`), then spin until `t_ns`.
@@ -51,11 +54,13 @@ pub struct Woke {
 /// of the scheduler from the deadline.
 pub fn sleep_then_spin_until(t_ns: u64, margin_ns: u64) -> Woke {
     let mut overshoot_ns = None;
+    let mut spin_from = now_ns();
     if t_ns > margin_ns {
         let coarse = t_ns - margin_ns;
-        if now_ns() < coarse {
+        if spin_from < coarse {
             sleep_until_ns(coarse);
-            overshoot_ns = Some(now_ns().saturating_sub(coarse));
+            spin_from = now_ns();
+            overshoot_ns = Some(spin_from.saturating_sub(coarse));
         }
     }
     loop {
@@ -64,6 +69,7 @@ pub fn sleep_then_spin_until(t_ns: u64, margin_ns: u64) -> Woke {
             return Woke {
                 at_ns: n,
                 overshoot_ns,
+                spun_ns: n.saturating_sub(spin_from),
             };
         }
         std::hint::spin_loop();

@@ -16,6 +16,20 @@ pub fn process_cpu_ns() -> u64 {
     tv(ru.ru_utime) + tv(ru.ru_stime)
 }
 
+/// CPU time of the calling thread so far, ns (`CLOCK_THREAD_CPUTIME_ID`: a system
+/// call, so for the end of a run, not for the loop).
+pub fn thread_cpu_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: valid, writable timespec; the thread CPU clock always exists on Linux.
+    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } != 0 {
+        return 0;
+    }
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
 /// CPU and wall time at a start point.
 #[derive(Clone, Copy, Debug)]
 pub struct CpuMeter {
@@ -29,6 +43,11 @@ impl CpuMeter {
             cpu0: process_cpu_ns(),
             wall0: now_ns(),
         }
+    }
+
+    /// When the meter started (monotonic ns).
+    pub fn wall0(&self) -> u64 {
+        self.wall0
     }
 
     /// CPU time since the start per wall second, % of one core (0 if no time passed).
