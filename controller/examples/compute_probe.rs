@@ -7,7 +7,9 @@
 //! of the rest (≈ 4 ms would be the 250 Hz timer tick). Options reproduce one suspect
 //! at a time: `--evict KB` touches that much memory between updates (what a cache-cold
 //! telemetry publish would do), `--ftz` sets flush-to-zero/denormals-are-zero (slow
-//! subnormal arithmetic), `--cpu N --fifo P --mlock` as the loop roles do.
+//! subnormal arithmetic), `--twin` times each update also on a copy of the law with the
+//! same input (a slow path of the law's own is slow on both; an interruption on one),
+//! `--cpu N --fifo P --mlock` as the loop roles do.
 //!
 //! `cargo run --release -p hilo-controller --example compute_probe -- scenarios/adaptive-task-type2.toml --cpu 0`
 
@@ -24,6 +26,7 @@ struct Opts {
     cycles: usize,
     evict_kb: usize,
     ftz: bool,
+    twin: bool,
 }
 
 struct Probe {
@@ -51,6 +54,8 @@ impl LawVisitor for Probe {
         let mut q = Vec4::from(self.q0);
         let mut qd = Vec4::zeros();
         let mut times: Vec<u64> = vec![0; n];
+        // `--twin`: each update also timed on a copy of the law, same input, just before.
+        let mut twins: Vec<u64> = vec![0; if self.opts.twin { n } else { 0 }];
         let mut starts: Vec<u64> = vec![0; n];
         let mut junk: Vec<u8> = vec![1; self.opts.evict_kb * 1024];
         let mut sink = 0u64;
@@ -68,6 +73,13 @@ impl LawVisitor for Probe {
                 qd,
                 f_ext: [0.0; 3],
             };
+            if self.opts.twin {
+                let mut copy = law.clone();
+                let t0 = now_ns();
+                let r = copy.update(&x, self.dt);
+                twins[k] = now_ns() - t0;
+                std::hint::black_box(r.ok());
+            }
             let c0 = now_ns();
             let r = law.update(&x, self.dt);
             let c1 = now_ns();
@@ -101,6 +113,18 @@ impl LawVisitor for Probe {
             .collect();
         gaps.sort_unstable();
         let spacing = gaps.get(gaps.len() / 2).copied().unwrap_or(0);
+        if self.opts.twin {
+            // A slow path of the law's own (data-dependent) is slow for both copies; an
+            // interruption of the thread hits one of them.
+            let both = slow.iter().filter(|&&k| twins[k] > slow_at).count();
+            let twin_slow = twins.iter().filter(|&&t| t > slow_at).count();
+            println!(
+                "twin: {} of the {} slow updates were slow on the copy too (the copy: {} slow)",
+                both,
+                slow.len(),
+                twin_slow
+            );
+        }
         println!(
             "{}: {} updates, p50 {} p90 {} p99 {} p99.9 {} p99.99 {} max {}; \
              > {}: {} ({} in the first 1 %), median spacing {}; \
@@ -148,6 +172,7 @@ fn main() {
         cycles: 200_000,
         evict_kb: 0,
         ftz: false,
+        twin: false,
     };
     let (mut cpu, mut fifo, mut mlock) = (None, None, false);
     let num = |v: Option<String>, what: &str| -> usize {
@@ -164,6 +189,7 @@ fn main() {
             "--fifo" => fifo = Some(num(args.next(), "--fifo") as i32),
             "--mlock" => mlock = true,
             "--ftz" => opts.ftz = true,
+            "--twin" => opts.twin = true,
             _ => file = Some(PathBuf::from(a)),
         }
     }

@@ -1073,7 +1073,10 @@ mod tests {
             h.woke_for(&s, s.t_tick_ns, 70_000);
         }
         assert_eq!(h.margin.margin_ns(), 40_000 + 5_000 + MARGIN_SLACK_NS);
-        assert_eq!(h.spent.late, MARGIN_WINDOW as u64, "the 25 µs start was late for all");
+        assert_eq!(
+            h.spent.late, MARGIN_WINDOW as u64,
+            "the 25 µs start was late for all"
+        );
         // A plant later than the controller's overshoot asks for no margin at all.
         for k in 1..=MARGIN_WINDOW as u64 {
             let s = state(k, 120_000);
