@@ -2,7 +2,7 @@
 //! generic URDF path (plant, viewers, Pinocchio) can run the same robot as the closed
 //! forms.
 
-use hilo_model::urdf::seed::{planar4_urdf, quanser4_urdf, Planar4Urdf, Quanser4Urdf};
+use hilo_model::urdf::seed::seed_urdf;
 use shared::error::{HiloError, Result};
 use shared::params::{RobotKind, RobotParams};
 
@@ -30,45 +30,6 @@ pub struct UrdfArgs {
     /// Output file (default: standard output).
     #[arg(long)]
     pub out: Option<String>,
-}
-
-/// The URDF text of a seed robot's parameter set.
-pub fn seed_urdf(params: &RobotParams, name: &str) -> String {
-    match params {
-        RobotParams::Planar4(p) => planar4_urdf(
-            &Planar4Urdf {
-                l: p.l,
-                lc: p.lc,
-                m: p.m,
-                inertia: p.inertia,
-            },
-            name,
-        ),
-        RobotParams::Quanser4(p) => quanser4_urdf(
-            &Quanser4Urdf {
-                lambda1: p.lambda1,
-                lambda_c1: p.lambda_c1,
-                lambda2: p.lambda2,
-                lambda_c2: p.lambda_c2,
-                lambda3: p.lambda3,
-                lambda_c3: p.lambda_c3,
-                lambda_c4: p.lambda_c4,
-                m1: p.m1,
-                m2: p.m2,
-                m3: p.m3,
-                m4: p.m4,
-                m_l: p.m_l,
-                i1a: p.i1a,
-                i2a: p.i2a,
-                i2l: p.i2l,
-                i3a: p.i3a,
-                i3l: p.i3l,
-                i4a: p.i4a,
-                i4l: p.i4l,
-            },
-            name,
-        ),
-    }
 }
 
 fn urdf(args: &UrdfArgs) -> Result<()> {

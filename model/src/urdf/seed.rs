@@ -14,6 +14,8 @@
 
 use std::fmt::Write;
 
+use crate::params::RobotParams;
+
 /// Name of the tip link of [`planar4_urdf`] (the end effector, (l4, 0, 0) of link 4).
 pub const PLANAR4_TIP: &str = "tip";
 /// Name of the tip link of [`quanser4_urdf`] (the payload point, (0, 0, −λ3) of link 4).
@@ -239,4 +241,44 @@ pub fn quanser4_urdf(p: &Quanser4Urdf, name: &str) -> String {
     );
     out.push_str("</robot>\n");
     out
+}
+
+/// The URDF text of a seed robot's parameter set (`hilo model urdf`, and the live
+/// Foxglove view, which draws the seed robots through the generic chain).
+pub fn seed_urdf(params: &RobotParams, name: &str) -> String {
+    match params {
+        RobotParams::Planar4(p) => planar4_urdf(
+            &Planar4Urdf {
+                l: p.l,
+                lc: p.lc,
+                m: p.m,
+                inertia: p.inertia,
+            },
+            name,
+        ),
+        RobotParams::Quanser4(p) => quanser4_urdf(
+            &Quanser4Urdf {
+                lambda1: p.lambda1,
+                lambda_c1: p.lambda_c1,
+                lambda2: p.lambda2,
+                lambda_c2: p.lambda_c2,
+                lambda3: p.lambda3,
+                lambda_c3: p.lambda_c3,
+                lambda_c4: p.lambda_c4,
+                m1: p.m1,
+                m2: p.m2,
+                m3: p.m3,
+                m4: p.m4,
+                m_l: p.m_l,
+                i1a: p.i1a,
+                i2a: p.i2a,
+                i2l: p.i2l,
+                i3a: p.i3a,
+                i3l: p.i3l,
+                i4a: p.i4a,
+                i4l: p.i4l,
+            },
+            name,
+        ),
+    }
 }
