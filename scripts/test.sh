@@ -10,6 +10,10 @@
 #                   integration tests of its own), before any test runs
 #   PATH            .venv/bin first, so a scenario's `command` that runs a Python
 #                   controller (`#!/usr/bin/env python3`) finds the package
+#   tests/foxglove/node_modules
+#                   the official Foxglove client for tests/foxglove_live.rs:
+#                   `npm ci` when missing or when package-lock.json changed (only
+#                   where node and npm exist; without node that test is skipped)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -29,6 +33,16 @@ if [ "$(cat "$venv/.hilo-python-stamp" 2>/dev/null)" != "$stamp" ] \
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps ./python
     rm -rf python/build python/*.egg-info
     echo "$stamp" > "$venv/.hilo-python-stamp"
+fi
+
+fox=tests/foxglove
+if command -v node >/dev/null && command -v npm >/dev/null; then
+    lock=$(sha256sum "$fox/package-lock.json" | cut -d' ' -f1)
+    if [ "$(cat "$fox/node_modules/.hilo-lock-stamp" 2>/dev/null)" != "$lock" ]; then
+        echo "scripts/test.sh: npm ci --prefix $fox" >&2
+        npm ci --prefix "$fox" --no-audit --no-fund --loglevel=error >/dev/null
+        echo "$lock" > "$fox/node_modules/.hilo-lock-stamp"
+    fi
 fi
 
 export HILO_PYTHON=$venv/bin/python

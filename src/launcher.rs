@@ -68,6 +68,10 @@ pub struct RunArgs {
     /// Write HdrHistogram interval logs of round trip and compute here (the monitor does).
     #[arg(long, value_name = "FILE")]
     pub hlog: Option<PathBuf>,
+    /// Serve a live Foxglove view at ADDR (`HOST:PORT` or `PORT`; default
+    /// 127.0.0.1:8765): the monitor does; connect with the Foxglove app.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub foxglove: Option<String>,
 }
 
 impl RunArgs {
@@ -284,6 +288,9 @@ fn monitor_args(args: &RunArgs, base: &[String], ready: &Path) -> Vec<String> {
     }
     if let Some(p) = &args.hlog {
         margs.push(format!("--hlog={}", p.display()));
+    }
+    if let Some(a) = &args.foxglove {
+        margs.push(format!("--foxglove={a}"));
     }
     margs
 }
@@ -514,9 +521,10 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     // Validate everything before any process starts.
     let sc = common.load_scenario()?;
     sc.notes.iter().for_each(|n| eprintln!("{n}"));
-    if args.no_monitor && (args.record.is_some() || args.hlog.is_some()) {
+    if args.no_monitor && (args.record.is_some() || args.hlog.is_some() || args.foxglove.is_some())
+    {
         return Err(HiloError::Usage(
-            "--record and --hlog need the monitor (drop --no-monitor)".into(),
+            "--record, --hlog and --foxglove need the monitor (drop --no-monitor)".into(),
         ));
     }
     let cfg = claim_session(&common.session)?;

@@ -47,6 +47,11 @@ pub struct MonitorArgs {
     /// It loses samples instead (counted); on an idle CPU it runs as fast as ever.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(0..=19))]
     pub nice: i32,
+    /// Serve a live Foxglove view (WebSocket) at ADDR: `HOST:PORT` or `PORT` (default
+    /// 127.0.0.1:8765; loopback unless ADDR says otherwise). The recording's channels
+    /// (decimated to 50 Hz), latency percentiles, estimates and the arm in 3-D.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub foxglove: Option<String>,
     /// Create this file once subscribed (used by `hilo run`).
     #[arg(long, value_name = "PATH", hide = true)]
     pub ready_file: Option<PathBuf>,
@@ -69,7 +74,15 @@ impl MonitorArgs {
             )?),
             None => None,
         };
+        let foxglove = match &self.foxglove {
+            Some(a) => Some((
+                hilo_foxglove::parse_addr(a).map_err(|e| HiloError::Usage(e.to_string()))?,
+                Box::new(sc.clone()),
+            )),
+            None => None,
+        };
         Ok(Outputs {
+            foxglove,
             record: self.record.clone(),
             hlog: self.hlog.clone(),
             ready_file: self.ready_file.clone(),

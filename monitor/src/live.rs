@@ -22,6 +22,7 @@ use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::report::MonitorReport;
 
+use crate::foxglove::{FoxgloveView, LatencyRec};
 use crate::hlog::{HlogWriter, TAG_COMPUTE, TAG_ROUND_TRIP};
 use crate::model::Model;
 use crate::record::Recorder;
@@ -38,6 +39,8 @@ pub struct Outputs {
     pub feed: Feed,
     /// The run's description for the recording (`hilo.run`, see [`crate::meta`]).
     pub run_metadata: Option<std::collections::BTreeMap<String, String>>,
+    /// `--foxglove`: serve a live Foxglove view here, of this scenario's robot.
+    pub foxglove: Option<(std::net::SocketAddr, Box<shared::scenario::Scenario>)>,
 }
 
 /// Where the loop's state, torque and telemetry messages come from.
@@ -80,6 +83,7 @@ pub struct Live {
     ports: Ports,
     pub model: Model,
     rec: Option<Recorder>,
+    fox: Option<FoxgloveView>,
     hlog: Option<HlogWriter>,
     interval_start: u64,
     period: Duration,
@@ -144,6 +148,18 @@ impl Live {
             }
             None => None,
         };
+        let fox = match &out.foxglove {
+            Some((addr, sc)) => {
+                let view = FoxgloveView::start(*addr, sc)?;
+                eprintln!(
+                    "monitor: Foxglove live view on ws://{}:{} (Foxglove app → Open connection)",
+                    addr.ip(),
+                    view.port()
+                );
+                Some(view)
+            }
+            None => None,
+        };
         let now = now_ns();
         let hlog = match &out.hlog {
             Some(p) => Some(HlogWriter::create(p, now, comment)?),
@@ -167,6 +183,7 @@ impl Live {
             ports,
             model: Model::default(),
             rec,
+            fox,
             hlog,
             interval_start: now,
             gaps: 0,
@@ -207,16 +224,20 @@ impl Live {
     ) -> Result<()> {
         self.gaps += 1;
         self.gap_samples += missing;
+        let g = GapRec {
+            stream: stream.into(),
+            run_id,
+            after_seq: next_seq.saturating_sub(missing + 1),
+            next_seq,
+            missing,
+            drained,
+            t_ns: now,
+        };
+        if let Some(f) = &mut self.fox {
+            f.gap(&g);
+        }
         if let Some(r) = &mut self.rec {
-            r.gap(&GapRec {
-                stream: stream.into(),
-                run_id,
-                after_seq: next_seq.saturating_sub(missing + 1),
-                next_seq,
-                missing,
-                drained,
-                t_ns: now,
-            })?;
+            r.gap(&g)?;
         }
         Ok(())
     }
@@ -229,6 +250,9 @@ impl Live {
             let p = *s;
             drop(s);
             self.model.on_info(&p);
+            if let Some(f) = &mut self.fox {
+                f.plant_info(&p, now);
+            }
             if let Some(r) = &mut self.rec {
                 r.plant_info(&p, now)?;
             }
@@ -243,13 +267,34 @@ impl Live {
                 while let Ok(Some(b)) = feed.receive() {
                     queued += 1;
                     for m in b.states() {
-                        Self::take_state(&mut self.model, &mut self.rec, &mut holes, m, now)?;
+                        Self::take_state(
+                            &mut self.model,
+                            &mut self.rec,
+                            &mut self.fox,
+                            &mut holes,
+                            m,
+                            now,
+                        )?;
                     }
                     for m in b.torques() {
-                        Self::take_torque(&mut self.model, &mut self.rec, &mut holes, m, now)?;
+                        Self::take_torque(
+                            &mut self.model,
+                            &mut self.rec,
+                            &mut self.fox,
+                            &mut holes,
+                            m,
+                            now,
+                        )?;
                     }
                     for m in b.telemetry() {
-                        Self::take_telemetry(&mut self.model, &mut self.rec, &mut holes, m, now)?;
+                        Self::take_telemetry(
+                            &mut self.model,
+                            &mut self.rec,
+                            &mut self.fox,
+                            &mut holes,
+                            m,
+                            now,
+                        )?;
                     }
                 }
             }
@@ -259,13 +304,34 @@ impl Live {
                 telemetry,
             } => {
                 while let Ok(Some(s)) = state.receive() {
-                    Self::take_state(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
+                    Self::take_state(
+                        &mut self.model,
+                        &mut self.rec,
+                        &mut self.fox,
+                        &mut holes,
+                        &s,
+                        now,
+                    )?;
                 }
                 while let Ok(Some(s)) = torque.receive() {
-                    Self::take_torque(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
+                    Self::take_torque(
+                        &mut self.model,
+                        &mut self.rec,
+                        &mut self.fox,
+                        &mut holes,
+                        &s,
+                        now,
+                    )?;
                 }
                 while let Ok(Some(s)) = telemetry.receive() {
-                    Self::take_telemetry(&mut self.model, &mut self.rec, &mut holes, &s, now)?;
+                    Self::take_telemetry(
+                        &mut self.model,
+                        &mut self.rec,
+                        &mut self.fox,
+                        &mut holes,
+                        &s,
+                        now,
+                    )?;
                 }
                 queued = *holes.drained.iter().max().unwrap_or(&0) as usize;
             }
@@ -286,6 +352,9 @@ impl Live {
             let m = *s;
             drop(s);
             self.model.on_stats(&m);
+            if let Some(f) = &mut self.fox {
+                f.stats(&m);
+            }
             if let Some(r) = &mut self.rec {
                 r.stats(&m)?;
             }
@@ -300,12 +369,16 @@ impl Live {
     fn take_state(
         model: &mut Model,
         rec: &mut Option<Recorder>,
+        fox: &mut Option<FoxgloveView>,
         holes: &mut Holes,
         m: &StateMsg,
         now: u64,
     ) -> Result<()> {
         holes.drained[0] += 1;
         let missing = model.on_state(m, now);
+        if let Some(f) = fox {
+            f.state(m);
+        }
         if missing > 0 {
             holes.state.push((m.run_id, m.seq, missing));
         }
@@ -318,12 +391,16 @@ impl Live {
     fn take_torque(
         model: &mut Model,
         rec: &mut Option<Recorder>,
+        fox: &mut Option<FoxgloveView>,
         holes: &mut Holes,
         m: &TorqueMsg,
         now: u64,
     ) -> Result<()> {
         holes.drained[1] += 1;
         let missing = model.on_torque(m, now);
+        if let Some(f) = fox {
+            f.torque(m);
+        }
         if missing > 0 {
             holes.torque.push((m.run_id, m.seq, missing));
         }
@@ -336,12 +413,16 @@ impl Live {
     fn take_telemetry(
         model: &mut Model,
         rec: &mut Option<Recorder>,
+        fox: &mut Option<FoxgloveView>,
         holes: &mut Holes,
         m: &TelemetryMsg,
         now: u64,
     ) -> Result<()> {
         holes.drained[2] += 1;
         let missing = model.on_telemetry(m, now);
+        if let Some(f) = fox {
+            f.telemetry(m, now);
+        }
         if missing > 0 {
             holes.telemetry.push((0, m.seq, missing));
         }
@@ -352,6 +433,14 @@ impl Live {
     }
 
     fn close_interval(&mut self, now: u64) -> Result<()> {
+        if let Some(f) = &mut self.fox {
+            f.latency(LatencyRec {
+                t_start_ns: self.interval_start,
+                t_ns: now,
+                round_trip: self.model.round_trip.cur.summary(),
+                compute: self.model.compute.cur.summary(),
+            });
+        }
         if let Some(h) = &mut self.hlog {
             h.interval(
                 self.interval_start,

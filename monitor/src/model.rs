@@ -176,8 +176,19 @@ impl Default for Model {
     }
 }
 
-fn norm(v: &[f64]) -> f64 {
+pub fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// ‖Θ̂ − Θ‖/‖Θ‖ over the entries both have (`None`: no estimate, or Θ = 0).
+pub fn relative_error(theta_hat: &[f64], theta: &[f64]) -> Option<f64> {
+    let m = theta.len().min(theta_hat.len());
+    let truth = norm(&theta[..m]);
+    if m == 0 || truth <= 0.0 {
+        return None;
+    }
+    let diff: Vec<f64> = (0..m).map(|i| theta_hat[i] - theta[i]).collect();
+    Some(norm(&diff) / truth)
 }
 
 impl Model {
@@ -220,15 +231,12 @@ impl Model {
         let missing = self.telemetry.observe(0, t.seq);
         self.last_tel_rx = now;
         let n = t.theta_hat().len();
-        if let Some(info) = &self.info {
-            let m = info.theta().len().min(n);
-            if m > 0 {
-                let truth = norm(&info.theta()[..m]);
-                let diff: Vec<f64> = (0..m).map(|i| t.theta_hat[i] - info.theta[i]).collect();
-                if truth > 0.0 {
-                    self.rel_err.push(t.t_sim, norm(&diff) / truth);
-                }
-            }
+        if let Some(e) = self
+            .info
+            .as_ref()
+            .and_then(|info| relative_error(t.theta_hat(), info.theta()))
+        {
+            self.rel_err.push(t.t_sim, e);
         }
         if n > 0 {
             self.theta_dot.push(t.t_sim, t.theta_hat_dot_norm);

@@ -94,7 +94,8 @@ fn int(desc: &str) -> Value {
 fn num(desc: &str) -> Value {
     json!({"type": ["number", "null"], "description": desc})
 }
-fn object(title: &str, props: Value) -> Value {
+/// A record's JSON Schema: an object with these properties.
+pub fn object(title: &str, props: Value) -> Value {
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": title,
@@ -102,7 +103,8 @@ fn object(title: &str, props: Value) -> Value {
         "properties": props,
     })
 }
-fn summary_schema() -> Value {
+/// The schema of a histogram [`Summary`].
+pub fn summary_schema() -> Value {
     let mut props = serde_json::Map::new();
     for k in ["p50", "p90", "p99", "p999", "p9999", "max", "count"] {
         props.insert(k.into(), int("ns (count: samples)"));
