@@ -527,6 +527,9 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
             "--record, --hlog and --foxglove need the monitor (drop --no-monitor)".into(),
         ));
     }
+    if let Some(a) = &args.foxglove {
+        monitor::foxglove::parse_addr(a).map_err(|e| HiloError::Usage(e.to_string()))?;
+    }
     let cfg = claim_session(&common.session)?;
     let code = run_claimed(args, &sc, &common, &cfg);
     // Nothing of a finished session stays behind, not even iceoryx2's management

@@ -9,9 +9,10 @@
 //! * the arm's transforms are the forward kinematics of the received q: every link
 //!   frame's origin and the tip's orientation from the closed-form planar4 kinematics
 //!   (not the chain code the server uses);
-//! (protobufjs decodes with the descriptor's field names in camelCase: `childFrameId`.)
 //! * the scene's links are cylinders of the robot's link lengths, and its actual path
 //!   ends at the end-effector position telemetry reported.
+//!
+//! protobufjs decodes with the descriptor's field names in camelCase (`childFrameId`).
 //!
 //! Needs `node` (skipped with a note without it) and tests/foxglove/node_modules
 //! (`scripts/test.sh` runs `npm ci --prefix tests/foxglove`).
@@ -316,4 +317,30 @@ fn the_official_client_sees_decimated_channels_and_the_arm_following_fk() {
     });
     assert!(reported, "the path's last point {last:?} is no telemetry x");
     remove_session_files(&sess);
+}
+
+#[test]
+fn a_bad_foxglove_address_stops_the_run_before_it_starts() {
+    let sess = session("foxbad");
+    let out = run(
+        &[
+            "run",
+            "--session",
+            &sess,
+            "--lockstep",
+            "--duration",
+            "0.1",
+            "--headless",
+            "--foxglove",
+            "localhost:80",
+        ],
+        Duration::from_secs(30),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(
+        err.contains("--foxglove localhost:80: not HOST:PORT"),
+        "{err}"
+    );
+    assert!(!err.contains("plant: done"), "the loop ran: {err}");
 }

@@ -14,6 +14,7 @@
 use std::net::SocketAddr;
 use std::sync::Arc;
 
+pub use hilo_foxglove::parse_addr;
 use hilo_foxglove::{ArmScene, JsonTopic, LiveServer, TaskFrame};
 use hilo_model::params::RobotParams;
 use hilo_model::rbd::Model as RbdModel;
