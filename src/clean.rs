@@ -5,10 +5,10 @@
 
 use std::collections::BTreeSet;
 
+use hilo_wire::session::{session_config, validate_session_name, Svc};
 use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::prelude::*;
 use shared::error::{HiloError, Result};
-use shared::session::{session_config, validate_session_name, Svc};
 
 #[cfg(test)]
 mod tests {

@@ -10,11 +10,11 @@ use std::time::{Duration, Instant};
 
 use hilo_cli::supervise::{describe, poll_all, read_json, stop_all, wait_all, Proc, Sink, Spec};
 use hilo_cli::{CommonArgs, WaitMode};
+use hilo_wire::session::{cleanup_dead_nodes, session_config};
 use shared::error::{HiloError, Result};
 use shared::histogram::fmt_ns;
 use shared::report::{write_json, ControllerReport, MonitorReport, PlantReport, RunSummary};
 use shared::scenario::Scenario;
-use shared::session::{cleanup_dead_nodes, session_config};
 use shared::signals;
 
 #[derive(clap::Args, Debug, Clone, Default)]

@@ -2,9 +2,9 @@
 //! generic URDF path (plant, viewers, Pinocchio) can run the same robot as the closed
 //! forms.
 
+use hilo_model::params::{RobotKind, RobotParams};
 use hilo_model::urdf::seed::seed_urdf;
 use shared::error::{HiloError, Result};
-use shared::params::{RobotKind, RobotParams};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct ModelArgs {

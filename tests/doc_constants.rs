@@ -11,18 +11,21 @@ const DOCS: [&str; 3] = ["docs/design.md", "docs/loop.md", "docs/monitor.md"];
 fn constants() -> Vec<(&'static str, f64)> {
     let ns = |d: Duration| d.as_nanos() as f64;
     vec![
-        ("MONITOR_BATCH", shared::messages::MONITOR_BATCH as f64),
+        ("MONITOR_BATCH", hilo_wire::messages::MONITOR_BATCH as f64),
         (
             "MONITOR_FEED_BUFFER",
-            shared::session::MONITOR_FEED_BUFFER as f64,
+            hilo_wire::session::MONITOR_FEED_BUFFER as f64,
         ),
         (
             "MONITOR_FEED_SUBSCRIBERS",
-            shared::session::MONITOR_FEED_SUBSCRIBERS as f64,
+            hilo_wire::session::MONITOR_FEED_SUBSCRIBERS as f64,
         ),
-        ("MONITOR_BUFFER", shared::session::MONITOR_BUFFER as f64),
-        ("MAX_SUBSCRIBERS", shared::session::MAX_SUBSCRIBERS as f64),
-        ("MAX_PUBLISHERS", shared::session::MAX_PUBLISHERS as f64),
+        ("MONITOR_BUFFER", hilo_wire::session::MONITOR_BUFFER as f64),
+        (
+            "MAX_SUBSCRIBERS",
+            hilo_wire::session::MAX_SUBSCRIBERS as f64,
+        ),
+        ("MAX_PUBLISHERS", hilo_wire::session::MAX_PUBLISHERS as f64),
         ("MAX_TUNABLES", hilo_wire::params::MAX_TUNABLES as f64),
         ("RING_CAPACITY", plant::tap::RING_CAPACITY as f64),
         ("DRAIN_PERIOD", ns(plant::tap::DRAIN_PERIOD)),

@@ -9,7 +9,7 @@ use std::io::Read;
 use std::process::Child;
 use std::time::{Duration, Instant};
 
-use shared::session::{self, Session};
+use hilo_wire::session::{self, Session};
 
 fn wait_exit(c: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
     let t = Instant::now();

@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use shared::messages::{flags, StateMsg, TorqueMsg};
-use shared::session::{self, Session};
+use hilo_wire::messages::{flags, StateMsg, TorqueMsg};
+use hilo_wire::session::{self, Session};
 
 #[derive(Default)]
 struct Seen {

@@ -8,9 +8,9 @@ use common::*;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use hilo_wire::messages::{flags, TorqueMsg};
+use hilo_wire::session::{self, Session};
 use iceoryx2::prelude::*;
-use shared::messages::{flags, TorqueMsg};
-use shared::session::{self, Session};
 
 #[test]
 fn nan_inf_and_huge_torques_are_rejected_and_counted() {
@@ -115,7 +115,7 @@ struct OldState {
 #[test]
 fn a_message_layout_mismatch_is_a_clear_error_naming_service_and_type() {
     let s = session("mismatch");
-    let cfg = shared::session::session_config(&s).unwrap();
+    let cfg = hilo_wire::session::session_config(&s).unwrap();
     let node = NodeBuilder::new()
         .config(&cfg)
         .create::<ipc::Service>()

@@ -92,8 +92,8 @@ fn own_controller_with_weak_gains_fails_expect() {
 /// one takes the loop over again, as for the built-in controller.
 #[test]
 fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
-    use shared::messages::flags;
-    use shared::session::{self, Session};
+    use hilo_wire::messages::flags;
+    use hilo_wire::session::{self, Session};
     use std::os::unix::process::CommandExt;
     use std::process::{Command, Stdio};
     use std::time::Instant;

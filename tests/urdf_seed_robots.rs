@@ -5,10 +5,10 @@
 
 use std::process::Command;
 
+use hilo_model::model::{Planar4, Quanser4, RobotModel, Vec4};
+use hilo_model::params::{RobotKind, RobotParams};
 use hilo_model::rbd::{self, Data, Model};
 use nalgebra::SVector;
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
-use shared::params::{RobotKind, RobotParams};
 
 const TOL: f64 = 1e-12;
 

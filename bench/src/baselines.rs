@@ -23,7 +23,7 @@ use shared::clock::{now_ns, sleep_until_ns};
 use shared::histogram::{LatencyHistogram, Summary};
 
 /// Size of the ping-pong message: the loop's `StateMsg` (176 bytes in v2).
-pub const MSG_BYTES: usize = std::mem::size_of::<shared::messages::StateMsg>();
+pub const MSG_BYTES: usize = std::mem::size_of::<hilo_wire::messages::StateMsg>();
 /// Sequence number that tells the echo side to exit.
 const STOP: u64 = u64::MAX;
 

@@ -360,8 +360,8 @@ pub fn run_cell(
         result.gaps = d.stop().0;
     }
     // The session's resources (a killed role leaves some behind).
-    if let Ok(cfg) = shared::session::session_config(&session) {
-        let _ = shared::session::cleanup_dead_nodes(&cfg);
+    if let Ok(cfg) = hilo_wire::session::session_config(&session) {
+        let _ = hilo_wire::session::cleanup_dead_nodes(&cfg);
     }
 
     let p: Option<PlantFigures> = read_json(&tmp.join("plant.json"));

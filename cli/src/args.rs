@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
+use hilo_wire::session::validate_session_name;
 use shared::error::{HiloError, Result};
 use shared::scenario::Scenario;
-use shared::session::validate_session_name;
 
 /// How a process waits for its peer's message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Default)]

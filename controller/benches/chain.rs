@@ -15,9 +15,9 @@ use controller::chain::{AdaptiveJointN, ChainInput, ChainLaw, ChainTrajectory, F
 use controller::fl_pd::FlPd;
 use controller::law::{ControlLaw, LawInput};
 use controller::trajectory::JointTrajectory;
+use hilo_model::model::{Planar4, Vec4};
+use hilo_model::params::RobotParams;
 use hilo_model::urdf::seed::{planar4_urdf, Planar4Urdf};
-use shared::model::{Planar4, Vec4};
-use shared::params::RobotParams;
 use shared::scenario::{ControllerConfig, Scenario};
 
 fn scenario(name: &str) -> Scenario {

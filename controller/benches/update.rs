@@ -8,7 +8,7 @@ use std::path::Path;
 
 use controller::build::{with_law, BuildOptions, LawVisitor};
 use controller::law::{ControlLaw, LawInput};
-use shared::model::{RobotModel, Vec4};
+use hilo_model::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
 
 struct Bench<'a> {

@@ -17,9 +17,9 @@ use std::path::PathBuf;
 
 use controller::build::{with_law, BuildOptions, LawVisitor};
 use controller::law::{ControlLaw, LawInput};
+use hilo_model::model::{RobotModel, Vec4};
 use shared::clock::now_ns;
 use shared::histogram::{fmt_ns, LatencyHistogram};
-use shared::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
 
 struct Opts {

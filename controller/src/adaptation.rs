@@ -2,8 +2,8 @@
 //! integrated by explicit Euler with the period measured from the states' `t_sim`
 //! (so a skipped state integrates over the real gap, not a nominal period).
 
+use hilo_model::model::{RobotModel, Vec4};
 use nalgebra::SVector;
-use shared::model::{RobotModel, Vec4};
 use shared::scenario::{AdaptationConfig, ThetaHat0};
 
 use nalgebra::SMatrix;

@@ -8,8 +8,8 @@
 //! Closed loop: `M ṡ + C s + K_D s = −Y Θ̃` (Θ̃ = Θ̂ − Θ); `V = ½ sᵀM s + ½ Θ̃ᵀΓ⁻¹Θ̃`
 //! gives `V̇ = −sᵀK_D s` (Ṁ − 2C skew), so s → 0 (Barbalat) and then e → 0.
 
+use hilo_model::model::{RobotModel, Vec4};
 use nalgebra::SVector;
-use shared::model::{RobotModel, Vec4};
 use shared::scenario::AdaptationConfig;
 
 use crate::adaptation::{all_finite, Estimate};

@@ -10,8 +10,8 @@
 //! Jᵀe cross terms cancel), so s → 0, then `ė = −λe` in the limit: e → 0. The
 //! null-space motion follows Ψ only through q̇_r, so the task error is unaffected.
 
+use hilo_model::model::{RobotModel, Vec4};
 use nalgebra::{SVector, Vector2};
-use shared::model::{RobotModel, Vec4};
 use shared::scenario::{AdaptationConfig, TaskTerm};
 
 use crate::adaptation::{all_finite, Estimate};
@@ -243,8 +243,8 @@ pub(crate) const TUNABLES: &[Tunable] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared::model::Planar4;
-    use shared::params::Planar4Params;
+    use hilo_model::model::Planar4;
+    use hilo_model::params::Planar4Params;
     use shared::scenario::{AdaptationConfig, ThetaHat0, TrajectoryConfig};
 
     fn law(subtask: SubTaskLaw) -> AdaptiveTask<Planar4, 14> {

@@ -2,9 +2,9 @@
 //! dispatched. Callers pass a [`LawVisitor`], which is monomorphised for each robot
 //! and law, so the loop itself never goes through a vtable.
 
+use hilo_model::model::{Planar4, Quanser4, RobotModel, Vec4};
+use hilo_model::params::RobotParams;
 use shared::error::{HiloError, Result};
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
-use shared::params::RobotParams;
 use shared::scenario::{
     AdaptationConfig, AdaptiveTaskConfig, ControllerConfig as Law, FlPdForm, ImpedanceConfig,
     Scenario, SubTask, ThetaHat0, TrajectoryConfig,

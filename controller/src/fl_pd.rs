@@ -7,7 +7,7 @@
 //! The degraded form `no-inertia` (`τ = K_P e + K_D ė + G(q)`, PD + gravity) exists
 //! so that a scenario's expectations can be shown to fail for a law without M and C.
 
-use shared::model::{RobotModel, Vec4};
+use hilo_model::model::{RobotModel, Vec4};
 use shared::scenario::FlPdForm;
 
 use crate::law::{finite, uniform, Command, ControlError, ControlLaw, LawInput, Tunable};
@@ -104,8 +104,8 @@ pub(crate) const TUNABLES: &[Tunable] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared::model::Planar4;
-    use shared::params::Planar4Params;
+    use hilo_model::model::Planar4;
+    use hilo_model::params::Planar4Params;
     use shared::scenario::TrajectoryConfig;
 
     /// The full law's τ equals `M v + C q̇ + G` assembled here from the model's

@@ -16,8 +16,8 @@
 //! The degraded form `no-inertia` (`τ = G − K s − Jᵀ f_ext`: no `M q̈_r + C q̇_r`)
 //! exists only so that tests can check that the scenario's expectations notice it.
 
+use hilo_model::model::{RobotModel, Vec4};
 use nalgebra::{SVector, Vector2};
-use shared::model::{RobotModel, Vec4};
 use shared::scenario::{ImpedanceForm, ReferenceModel};
 
 use crate::law::{
@@ -234,8 +234,8 @@ pub(crate) const TUNABLES: &[Tunable] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared::model::Planar4;
-    use shared::params::Planar4Params;
+    use hilo_model::model::Planar4;
+    use hilo_model::params::Planar4Params;
 
     /// The literal eq. 11 at the first update (X_m = X, Ẋ_m = 0, so X̃ = 0 and
     /// Ẋ_r = 0): `a = J⁺(−(c/m)Ẋ − (k/m)(X − X_eq))`, `v = 0`, `τ = M a + C·0 + G`,

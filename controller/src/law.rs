@@ -1,6 +1,6 @@
 //! The interface every control law implements.
 
-use shared::model::Vec4;
+use hilo_model::model::Vec4;
 
 /// What the law sees each cycle.
 #[derive(Clone, Copy, Debug)]

@@ -6,6 +6,7 @@
 use std::time::Duration;
 
 use hilo_cli::args::{CommonArgs, WaitMode};
+use hilo_model::model::{RobotModel, Vec4, NDOF};
 use hilo_wire::cycle::{ControllerCycle, Event};
 use hilo_wire::messages::{flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
@@ -13,7 +14,6 @@ use hilo_wire::WireError;
 use shared::clock::{now_ns, sleep_until_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
-use shared::model::{RobotModel, Vec4, NDOF};
 use shared::report::{write_json, ControllerReport, Estimates};
 use shared::scenario::Scenario;
 use shared::signals;
@@ -86,10 +86,10 @@ fn last_published_estimate(session: &str) -> Result<Option<Vec<f64>>> {
 /// # }
 /// fn main() {
 ///     std::process::exit(controller::serve("own-controller", |sc: &shared::scenario::Scenario, g: &Gains| {
-///         let shared::params::RobotParams::Planar4(p) = &sc.robot else {
+///         let hilo_model::params::RobotParams::Planar4(p) = &sc.robot else {
 ///             return Err(format!("{}: this controller is for planar4", sc.file));
 ///         };
-///         Ok((shared::model::Planar4::new(p.clone()), MyLaw))
+///         Ok((hilo_model::model::Planar4::new(p.clone()), MyLaw))
 ///     }))
 /// }
 /// ```
@@ -166,7 +166,7 @@ pub fn run(args: &LiveArgs) -> Result<()> {
 fn n_params(sc: &Scenario) -> usize {
     match &sc.urdf {
         Some(m) => 10 * m.nv(),
-        None => shared::model::AnyRobot::from_params(&sc.robot).n_params(),
+        None => hilo_model::model::AnyRobot::from_params(&sc.robot).n_params(),
     }
 }
 
@@ -1056,7 +1056,7 @@ fn fill_telemetry<R, L, const TD: usize, const NP: usize>(
         tel.task_err[i] = xd[i] - xe[i];
     }
     tel.x_m = law.reference_model_position().unwrap_or([f64::NAN; 3]);
-    tel.manipulability = shared::model::manipulability(&model.jacobian(&x.q));
+    tel.manipulability = hilo_model::model::manipulability(&model.jacobian(&x.q));
     tel.set_theta_hat(law.theta_hat());
     tel.theta_hat_dot_norm = law.theta_hat_dot_norm();
 }

@@ -232,7 +232,7 @@ impl fmt::Write for FixedWriter<'_> {
 mod tests {
     use super::*;
     use crate::law::{Command, ControlError, ControlLaw, LawInput};
-    use shared::model::Vec4;
+    use hilo_model::model::Vec4;
 
     /// A law with two tunables, kp ∈ [0, 1000] and kd ∈ [0, 100].
     struct Two {

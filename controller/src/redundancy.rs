@@ -3,8 +3,8 @@
 //! derivatives, the sub-tasks Ψ (seed 001 eqs. 4–6) with Ψ̇, and the joint reference
 //! `q̇_r = J⁺u + NΨ`, `q̈_r = J̇⁺u + J⁺u̇ + ṄΨ + NΨ̇` (all analytic, no allocation).
 
+use hilo_model::model::{Mat4, Vec4};
 use nalgebra::{Matrix2, SMatrix, Vector2};
-use shared::model::{Mat4, Vec4};
 use shared::scenario::SubTask;
 
 pub type Jac = SMatrix<f64, 2, 4>;
@@ -168,8 +168,8 @@ impl SubTaskLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared::model::{manipulability, Planar4, RobotModel};
-    use shared::params::Planar4Params;
+    use hilo_model::model::{manipulability, Planar4, RobotModel};
+    use hilo_model::params::Planar4Params;
 
     fn arm() -> Planar4 {
         Planar4::new(Planar4Params::preset("table-2.1").unwrap())

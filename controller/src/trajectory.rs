@@ -1,6 +1,6 @@
 //! Desired joint trajectories with analytic derivatives (seed 001, eqs. 7 and 12).
 
-use shared::model::Vec4;
+use hilo_model::model::Vec4;
 use shared::scenario::TrajectoryConfig;
 
 /// `q_d(t)`, `q̇_d(t)`, `q̈_d(t)`.

@@ -90,7 +90,7 @@ fn quanser_fl_pd_and_adaptive_track_inside_the_joint_limits() {
 
 #[test]
 fn joint_trajectories_of_the_quanser_scenarios_stay_inside_the_limits() {
-    use shared::params::QARM_JOINT_LIMITS;
+    use hilo_model::params::QARM_JOINT_LIMITS;
     for name in ["quanser-fl-pd", "quanser-adaptive"] {
         let sc = scenario(name);
         let tr = controller::trajectory::JointTrajectory::from_config(&sc.trajectory, sc.q0.four());

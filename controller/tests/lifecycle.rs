@@ -7,7 +7,7 @@ mod common;
 
 use controller::build::{with_law, BuildOptions, LawVisitor};
 use controller::law::{Command, ControlLaw, LawInput};
-use shared::model::{RobotModel, Vec4};
+use hilo_model::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
 
 const SCENARIOS: &[&str] = &[

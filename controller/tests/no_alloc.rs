@@ -12,8 +12,8 @@ use controller::build::{chain_law, with_law, BuildOptions, ChainLaws, LawVisitor
 use controller::chain::{ChainCommand, ChainInput, ChainLaw};
 use controller::law::{Command, ControlError, ControlLaw, LawInput};
 use controller::params::ParamTable;
+use hilo_model::model::{RobotModel, Vec4};
 use hilo_wire::params::{ParamRequest, ParamResponse};
-use shared::model::{RobotModel, Vec4};
 use shared::scenario::Scenario;
 
 /// Counts allocations made by the thread that armed it (the test harness's own

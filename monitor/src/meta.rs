@@ -8,9 +8,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use hilo_cli::args::CommonArgs;
+use hilo_model::params::RobotParams;
 use serde_json::json;
 use shared::error::{HiloError, Result};
-use shared::params::RobotParams;
 use shared::scenario::{Scenario, DEFAULT_SCENARIO_TOML};
 
 /// Name of the metadata record written at the start of each recording.

@@ -3,11 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use monitor::record::Recorder;
-use monitor::recording::Recording;
-use shared::messages::{
+use hilo_wire::messages::{
     put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
 };
+use monitor::record::Recorder;
+use monitor::recording::Recording;
 
 const N: u64 = 1500;
 

@@ -2,7 +2,7 @@
 //! file). The plant applies `Jᵀ(q) f` to the joints, held over each period like τ,
 //! and reports `f` in the state as a wrist force sensor would.
 
-use shared::model::{RobotModel, Vec4};
+use hilo_model::model::{RobotModel, Vec4};
 use shared::scenario::ExternalForce;
 
 /// `Jᵀ(q) f`: the joint torques an end-effector force f produces (the first TD

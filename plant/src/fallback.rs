@@ -9,7 +9,7 @@
 //! "safe" torque blew it up within a few cycles of the first long stall. So the damping
 //! of each joint is capped at ½·M_ii(q)/T (factor ≥ ½: monotone decay, no overshoot).
 
-use shared::model::{RobotModel, Vec4};
+use hilo_model::model::{RobotModel, Vec4};
 use shared::scenario::{FallbackConfig, SafeTorque};
 
 /// Why a cycle had no usable controller torque.
@@ -163,8 +163,8 @@ impl Fallback {
 mod tests {
     use super::*;
     use crate::integrator::rk4_substeps;
-    use shared::model::{Planar4, Quanser4};
-    use shared::params::{Planar4Params, Quanser4Params};
+    use hilo_model::model::{Planar4, Quanser4};
+    use hilo_model::params::{Planar4Params, Quanser4Params};
 
     fn cfg(damping: f64) -> FallbackConfig {
         FallbackConfig {

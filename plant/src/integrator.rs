@@ -9,7 +9,7 @@
 //! the input state unchanged; the caller sees a frozen robot and the non-finite state
 //! guards elsewhere (NaN checks on τ) keep garbage from entering in the first place.
 
-use shared::model::{RobotModel, Vec4};
+use hilo_model::model::{RobotModel, Vec4};
 
 /// One RK4 step of length `dt` with τ held constant. Returns `(q, q̇)` at `t + dt`, or
 /// the input state unchanged if M was not positive definite at any stage (see module doc).
@@ -81,8 +81,8 @@ pub fn rk4_substeps<R: RobotModel<TD, NP>, const TD: usize, const NP: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared::model::{Planar4, Quanser4};
-    use shared::params::{Planar4Params, Quanser4Params};
+    use hilo_model::model::{Planar4, Quanser4};
+    use hilo_model::params::{Planar4Params, Quanser4Params};
 
     /// Relative energy drift over `t_end` seconds of free motion (τ = 0).
     fn energy_drift<R: RobotModel<TD, NP>, const TD: usize, const NP: usize>(

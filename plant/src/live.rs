@@ -6,6 +6,8 @@
 use std::time::Duration;
 
 use hilo_cli::args::{CommonArgs, WaitMode};
+use hilo_model::model::{Planar4, Quanser4, PLANAR4_NP, PLANAR4_TD, QUANSER4_NP, QUANSER4_TD};
+use hilo_model::params::RobotParams;
 use hilo_wire::cycle::{Liveness, PlantCycle, PlantTiming, Verdict};
 use hilo_wire::messages::{
     flags, put_str, role, stat, PlantInfoMsg, StateMsg, StatsMsg, TorqueMsg, ValidPart,
@@ -15,8 +17,6 @@ use hilo_wire::WireError;
 use shared::clock::{now_ns, sleep_then_spin_until, steal_ns};
 use shared::error::{HiloError, Result};
 use shared::histogram::LatencyHistogram;
-use shared::model::{Planar4, Quanser4, PLANAR4_NP, PLANAR4_TD, QUANSER4_NP, QUANSER4_TD};
-use shared::params::RobotParams;
 use shared::report::{write_json, PlantReport};
 use shared::scenario::Scenario;
 use shared::signals;

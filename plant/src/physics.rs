@@ -6,8 +6,8 @@
 //! (plant/src/joint_limits.rs). Both are allocation-free
 //! per cycle and statically dispatched.
 
+use hilo_model::model::{RobotModel, Vec4, NDOF};
 use hilo_model::rbd::{self, Data, Model, MAX_DOF};
-use shared::model::{RobotModel, Vec4, NDOF};
 use shared::scenario::{FallbackConfig, SafeTorque, Scenario};
 
 use crate::external_force::joint_torque;

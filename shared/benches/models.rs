@@ -4,8 +4,8 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
-use shared::params::{Planar4Params, Quanser4Params};
+use hilo_model::model::{Planar4, Quanser4, RobotModel, Vec4};
+use hilo_model::params::{Planar4Params, Quanser4Params};
 
 fn bench_robot<R: RobotModel<TD, NP>, const TD: usize, const NP: usize>(c: &mut Criterion, r: &R) {
     let q = Vec4::new(0.3, -0.7, 1.1, 0.4);

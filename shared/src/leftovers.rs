@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use crate::session::{cleanup_dead_nodes, session_config};
+use hilo_wire::session::{cleanup_dead_nodes, session_config};
 
 /// Where iceoryx2 keeps shared memory.
 const SHM_DIR: &str = "/dev/shm";
@@ -79,7 +79,7 @@ mod tests {
         let long = "a".repeat(32);
         let c = comparison_session(&long);
         assert_eq!(c, format!("{}-nosub", "a".repeat(26)));
-        assert!(crate::session::validate_session_name(&c).is_ok());
+        assert!(hilo_wire::session::validate_session_name(&c).is_ok());
     }
 
     #[test]

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use crate::error::Result;
-use crate::params::RobotParams;
+use hilo_model::params::RobotParams;
 use hilo_model::rbd::Model as RbdModel;
 use hilo_scenario::file::ScenarioFile;
 pub use hilo_scenario::values::Joints;
@@ -445,7 +445,7 @@ mod tests {
         let ad = q.controller.adaptation().unwrap();
         assert_eq!(
             ad.theta_hat0,
-            ThetaHat0::Values(vec![0.5; crate::model::QUANSER4_NP])
+            ThetaHat0::Values(vec![0.5; hilo_model::model::QUANSER4_NP])
         );
     }
 

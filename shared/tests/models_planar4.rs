@@ -4,9 +4,9 @@
 mod common;
 
 use common::{check_all, check_kinetic_energy, Rng};
+use hilo_model::model::{Planar4, RobotModel, Vec4, GRAVITY, PLANAR4_NP};
+use hilo_model::params::{Planar4Params, PLANAR4_PRESETS};
 use nalgebra::Vector2;
-use shared::model::{Planar4, RobotModel, Vec4, GRAVITY, PLANAR4_NP};
-use shared::params::{Planar4Params, PLANAR4_PRESETS};
 
 fn presets() -> Vec<Planar4Params> {
     PLANAR4_PRESETS
@@ -199,11 +199,11 @@ fn gravity_row_one_uses_corrected_eq_25() {
 fn models_are_clone_debug_send_sync() {
     fn check<T: Clone + std::fmt::Debug + Send + Sync + 'static>() {}
     check::<Planar4>();
-    check::<shared::model::Quanser4>();
-    check::<shared::model::AnyRobot>();
-    let any = shared::model::AnyRobot::from_params(&shared::params::RobotParams::default_for(
-        shared::params::RobotKind::Quanser4,
-    ));
+    check::<hilo_model::model::Quanser4>();
+    check::<hilo_model::model::AnyRobot>();
+    let any = hilo_model::model::AnyRobot::from_params(
+        &hilo_model::params::RobotParams::default_for(hilo_model::params::RobotKind::Quanser4),
+    );
     assert_eq!(
         (any.name(), any.task_dim(), any.n_params()),
         ("quanser4", 3, 9)

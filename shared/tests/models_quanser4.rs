@@ -5,9 +5,9 @@
 mod common;
 
 use common::{check_all, check_kinetic_energy, Rng};
+use hilo_model::model::{Quanser4, RobotModel, Vec4, GRAVITY, QUANSER4_NP};
+use hilo_model::params::{Quanser4Params, QARM_JOINT_LIMITS};
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use shared::model::{Quanser4, RobotModel, Vec4, GRAVITY, QUANSER4_NP};
-use shared::params::{Quanser4Params, QARM_JOINT_LIMITS};
 
 fn random_params(rng: &mut Rng) -> Quanser4Params {
     let lambda1 = rng.uniform(0.05, 0.5);

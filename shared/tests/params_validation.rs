@@ -1,7 +1,7 @@
 //! Parameter sets: presets, TOML overrides, and one test row per validation error.
 
+use hilo_model::params::{Planar4Params, Quanser4Params, RobotKind, RobotParams};
 use shared::error::HiloError;
-use shared::params::{Planar4Params, Quanser4Params, RobotKind, RobotParams};
 
 fn table(src: &str) -> toml::Table {
     toml::from_str(src).expect("test TOML parses")

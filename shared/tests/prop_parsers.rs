@@ -1,8 +1,8 @@
 //! Property tests: the scenario and parameter parsers never panic, whatever they are
 //! fed, and every error they return is one line that names the file.
 
+use hilo_model::params::{RobotKind, RobotParams};
 use proptest::prelude::*;
-use shared::params::{RobotKind, RobotParams};
 use shared::scenario::Scenario;
 
 /// Values a hand-written TOML file might contain, good and bad.

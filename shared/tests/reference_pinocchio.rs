@@ -16,10 +16,10 @@
 
 use std::collections::BTreeMap;
 
+use hilo_model::model::{Planar4, Quanser4, RobotModel, Vec4};
+use hilo_model::params::{Planar4Params, Quanser4Params, RobotKind, RobotParams};
 use nalgebra::{SMatrix, SVector};
 use serde_json::Value;
-use shared::model::{Planar4, Quanser4, RobotModel, Vec4};
-use shared::params::{Planar4Params, Quanser4Params, RobotKind, RobotParams};
 
 const REFERENCE: &str = include_str!("data/reference.json");
 const TOL: f64 = 1e-10;

@@ -5,10 +5,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use hilo_wire::messages::flags;
 use monitor::meta::{key, RUN_METADATA};
 use monitor::recording::Recording;
 use monitor::wire::{StateRec, TelemetryRec, TorqueRec};
-use shared::messages::flags;
 use shared::scenario::Scenario;
 
 /// Why a replay cannot start or cannot go on. One line each, naming the file.

@@ -7,9 +7,9 @@ use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
+use hilo_wire::messages::{flags, StateMsg, TelemetryMsg, TorqueMsg};
+use hilo_wire::session::{self, cleanup_dead_nodes, Listen, Notif, Pub, Session, Sub};
 use shared::clock::now_ns;
-use shared::messages::{flags, StateMsg, TelemetryMsg, TorqueMsg};
-use shared::session::{self, cleanup_dead_nodes, Listen, Notif, Pub, Session, Sub};
 use shared::signals;
 
 use hilo_wire::cycle::{PlantCycle, PlantTiming, Verdict};
@@ -239,7 +239,7 @@ pub fn feed(
     peer.stop(Duration::from_secs(2));
     drop(ports);
     drop(sess);
-    if let Ok(cfg) = shared::session::session_config(session) {
+    if let Ok(cfg) = hilo_wire::session::session_config(session) {
         let _ = cleanup_dead_nodes(&cfg);
     }
     if private {

@@ -4,7 +4,7 @@
 
 use controller::build::{with_law, BuildOptions, LawVisitor};
 use controller::law::{ControlLaw, LawInput};
-use shared::model::{manipulability, RobotModel, Vec4};
+use hilo_model::model::{manipulability, RobotModel, Vec4};
 use shared::scenario::Scenario;
 
 pub fn scenario(name: &str) -> Scenario {

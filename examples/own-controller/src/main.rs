@@ -6,8 +6,8 @@
 
 use controller::law::{finite, Command, ControlError, ControlLaw, LawInput, Tunable};
 use controller::trajectory::JointTrajectory;
-use shared::model::{Planar4, RobotModel, Vec4};
-use shared::params::RobotParams;
+use hilo_model::model::{Planar4, RobotModel, Vec4};
+use hilo_model::params::RobotParams;
 use shared::scenario::Scenario;
 
 /// This controller's own flags, next to the standard ones.

@@ -5,10 +5,10 @@
 
 use std::io::{BufRead, Write};
 
+use hilo_model::model::{AnyRobot, RobotModel, Vec4};
+use hilo_model::params::{RobotKind, RobotParams};
 use serde::{Deserialize, Serialize};
 use shared::error::{HiloError, Result};
-use shared::model::{AnyRobot, RobotModel, Vec4};
-use shared::params::{RobotKind, RobotParams};
 
 #[derive(clap::Args, Debug, Clone)]
 #[command(

@@ -2,8 +2,8 @@
 
 use std::io::Write;
 
+use hilo_model::model::{AnyRobot, RobotModel, Vec4};
 use shared::error::{HiloError, Result};
-use shared::model::{AnyRobot, RobotModel, Vec4};
 
 use crate::integrator::rk4_substeps;
 use crate::offline::dynamics::load_robot;

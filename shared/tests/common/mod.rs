@@ -2,8 +2,8 @@
 //! (regressor, Christoffel structure, finite-difference derivatives).
 #![allow(dead_code)]
 
+use hilo_model::model::{Mat4, RobotModel, Vec4};
 use nalgebra::{SMatrix, SVector};
-use shared::model::{Mat4, RobotModel, Vec4};
 
 /// splitmix64: tiny, seeded, good enough for test states.
 pub struct Rng(u64);
