@@ -47,7 +47,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "US", allow_negative_numbers = true)]
     pub spin_budget_us: Option<f64>,
     /// Hybrid wait, paced: mean spin before each tick or state the wake-up margin may
-    /// cost, µs (default: 4 % of the period).
+    /// cost, µs (default: 2.5 % of the period).
     #[arg(long, value_name = "US", allow_negative_numbers = true)]
     pub wake_budget_us: Option<f64>,
     /// Pin the plant to CPU 1 and the controller to CPU 0.

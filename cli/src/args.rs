@@ -27,9 +27,9 @@ pub enum WaitMode {
 pub const DEFAULT_SPIN_BUDGET_US: f64 = 50.0;
 /// `--wake-budget-us` when not given, as a fraction of the period: what the paced
 /// hybrid wait may spend spinning before each tick (plant) or state (controller), on
-/// average. 4 % of a core each leaves room under 10 % for the answer spin, the
+/// average. 2.5 % of a core each leaves room under 10 % for the answer spin, the
 /// physics or law, the system calls and the monitor tap (docs/performance.md).
-pub const DEFAULT_WAKE_BUDGET_FRACTION: f64 = 0.04;
+pub const DEFAULT_WAKE_BUDGET_FRACTION: f64 = 0.025;
 
 impl WaitMode {
     pub fn as_str(&self) -> &'static str {
@@ -65,7 +65,7 @@ pub struct CommonArgs {
     #[arg(long, value_name = "US", allow_negative_numbers = true)]
     pub spin_budget_us: Option<f64>,
     /// Hybrid wait, paced: the mean spin before each tick (plant) or state
-    /// (controller) the wake-up margin may cost, µs (default: 4 % of the period).
+    /// (controller) the wake-up margin may cost, µs (default: 2.5 % of the period).
     #[arg(long, value_name = "US", allow_negative_numbers = true)]
     pub wake_budget_us: Option<f64>,
     /// Pin this process to CPU N.
