@@ -357,7 +357,7 @@ fn next_state(
     // Hybrid: the sleep's overshoot (learned from once the state is in) and when the
     // spin began (counted until the state comes or the wait blocks).
     let mut overshoot = None;
-    let mut spin_from = Some(now_ns());
+    let mut spin_from = ports.hybrid.as_ref().map(|_| now_ns());
     loop {
         let mut got = false;
         // Drain: if we fell behind, answer the newest state, not a stale one. Only the
@@ -710,10 +710,7 @@ impl<L: ChainLaw> Served for Chain<L> {
         }
         tel.set_joints(&q_des[..n], &e[..n]);
         // A task-space law says what it aims at; for a joint-space law it is h(q_d).
-        let xd = match (
-            self.cmd.x_des.or_else(|| self.law.task_reference()),
-            self.cmd.q_des,
-        ) {
+        let xd = match (self.cmd.x_des, self.cmd.q_des) {
             (Some(xd), _) => xd,
             (None, Some(qd)) => {
                 rbd::forward_kinematics(model, &mut self.data, &qd[..n]);

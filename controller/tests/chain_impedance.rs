@@ -105,8 +105,13 @@ fn zero_error_is_gravity_alone() {
     let g = rbd::generalized_gravity(&model, &mut Data::new(&model), &Q0).to_vec();
     law.start(&ChainInput::new(0.0, &Q0, &still, [0.0; 3]));
     for k in 0..3 {
-        let cmd = law.update(&ChainInput::new(k as f64 * DT, &Q0, &still, [0.0; 3]), DT);
-        let tau = &cmd.unwrap().tau[..7];
+        let cmd = law
+            .update(&ChainInput::new(k as f64 * DT, &Q0, &still, [0.0; 3]), DT)
+            .unwrap();
+        // A task-space law: its target, no joint reference (the telemetry's x_des, "–").
+        assert_eq!(cmd.x_des, Some(<[f64; 3]>::from(x_eq)), "k={k}");
+        assert_eq!(cmd.q_des, None, "k={k}");
+        let tau = &cmd.tau[..7];
         let worst = tau
             .iter()
             .zip(&g)

@@ -151,9 +151,6 @@ impl ChainLaw for ImpedanceN {
     fn start(&mut self, _initial: &ChainInput) {
         self.state = None;
     }
-    fn task_reference(&self) -> Option<[f64; 3]> {
-        Some(self.x_eq.into())
-    }
     fn reference_model_position(&self) -> Option<[f64; 3]> {
         self.state.map(|s| s.x.into())
     }

@@ -107,10 +107,6 @@ pub trait ChainLaw {
     fn start(&mut self, initial: &ChainInput);
     /// This cycle's command. Bad input gives an error and leaves the state unchanged.
     fn update(&mut self, input: &ChainInput, period: f64) -> Result<&ChainCommand, ControlError>;
-    /// The tip point a task-space law regulates to (None: the tip at q_des).
-    fn task_reference(&self) -> Option<[f64; 3]> {
-        None
-    }
     /// A reference model's position after the last update (impedance), as
     /// `ControlLaw::reference_model_position`.
     fn reference_model_position(&self) -> Option<[f64; 3]> {
