@@ -18,7 +18,7 @@
 
 use super::data::Data;
 use super::model::{Model, MAX_DOF};
-use super::spatial::{Motion, Vec3};
+use super::spatial::{Force, Inertia, Motion, SymInertia, Vec3};
 
 /// Forward pass of the reference-velocity recursion: `data.li_m_i`, `data.v` (= J q̇),
 /// `data.w` (= J v) and `data.a` (= ᾱ), for placements already in `data.li_m_i` when
@@ -58,25 +58,66 @@ pub(crate) fn reference_forward(
     }
 }
 
-/// Backward pass: body forces and joint torques into `data.tau`.
-fn reference_backward(model: &Model, data: &mut Data) {
+/// A body inertia's momentum map `I · v`, so the backward pass runs on the model's
+/// inertias ([`Inertia`]) or on an estimate's ([`SymInertia`], `Y Θ̂`) alike.
+pub(crate) trait Momentum {
+    fn momentum(&self, v: &Motion) -> Force;
+}
+
+impl Momentum for Inertia {
+    #[inline(always)]
+    fn momentum(&self, v: &Motion) -> Force {
+        self.mul_motion(v)
+    }
+}
+
+impl<T: Momentum> Momentum for &T {
+    #[inline(always)]
+    fn momentum(&self, v: &Motion) -> Force {
+        (**self).momentum(v)
+    }
+}
+
+impl Momentum for SymInertia {
+    #[inline(always)]
+    fn momentum(&self, v: &Motion) -> Force {
+        self.mul_motion(v)
+    }
+}
+
+/// Backward pass on the forward pass in `data`, with body i's inertia
+/// `inertia(i)`: body forces accumulated to the root, joint i's torque to `put(i, τᵢ)`.
+#[inline(always)]
+pub(crate) fn reference_backward_with<I: Momentum>(
+    model: &Model,
+    data: &mut Data,
+    inertia: impl Fn(usize) -> I,
+    mut put: impl FnMut(usize, f64),
+) {
     let n = model.nv();
-    for (i, joint) in model.joints.iter().enumerate() {
-        let inertia = &joint.inertia;
+    for i in 0..n {
+        let inertia = inertia(i);
         let (vi, wi) = (&data.v[i], &data.w[i]);
         let gyro = vi
-            .cross_force(&inertia.mul_motion(wi))
-            .add(&wi.cross_force(&inertia.mul_motion(vi)))
+            .cross_force(&inertia.momentum(wi))
+            .add(&wi.cross_force(&inertia.momentum(vi)))
             .scale(0.5);
-        data.f[i] = inertia.mul_motion(&data.a[i]).add(&gyro);
+        data.f[i] = inertia.momentum(&data.a[i]).add(&gyro);
     }
     for i in (0..n).rev() {
-        data.tau[i] = model.joints[i].s_dot(&data.f[i]);
+        put(i, model.joints[i].s_dot(&data.f[i]));
         if i > 0 {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
             data.f[i - 1] = data.f[i - 1].add(&fp);
         }
     }
+}
+
+/// Backward pass with the model's inertias: joint torques into `data.tau`.
+fn reference_backward(model: &Model, data: &mut Data) {
+    let mut tau = data.tau;
+    reference_backward_with(model, data, |i| &model.joints[i].inertia, |i, t| tau[i] = t);
+    data.tau = tau;
 }
 
 /// `M(q) a + C(q, q̇) v + G(q)` into `data.tau` (= `Y(q, q̇, v, a) Θ`); returns its first

@@ -30,7 +30,7 @@
 //! Both products cost one forward pass (shared by [`regressor_products`]) and one
 //! backward pass each: no Φ, no Y, nothing allocated.
 
-use super::coriolis::reference_forward;
+use super::coriolis::{reference_backward_with, reference_forward};
 use super::data::Data;
 use super::model::Model;
 use super::spatial::{Motion, SymInertia, Vec3};
@@ -71,23 +71,7 @@ fn a_transpose(x: &Motion, y: &Motion) -> [f64; 10] {
 /// Backward pass of `Y Θ̂` on the forward pass in `data`: body forces with Θ̂'s
 /// inertias, accumulated to the root, projected on the joints.
 fn times_backward(model: &Model, data: &mut Data, theta: &[f64], out: &mut [f64]) {
-    let n = model.nv();
-    for i in 0..n {
-        let inertia = inertia_of(theta, i);
-        let (vi, wi) = (&data.v[i], &data.w[i]);
-        let gyro = vi
-            .cross_force(&inertia.mul_motion(wi))
-            .add(&wi.cross_force(&inertia.mul_motion(vi)))
-            .scale(0.5);
-        data.f[i] = inertia.mul_motion(&data.a[i]).add(&gyro);
-    }
-    for i in (0..n).rev() {
-        out[i] = model.joints[i].s_dot(&data.f[i]);
-        if i > 0 {
-            let fp = data.li_m_i[i].act_force(&data.f[i]);
-            data.f[i - 1] = data.f[i - 1].add(&fp);
-        }
-    }
+    reference_backward_with(model, data, |i| inertia_of(theta, i), |i, t| out[i] = t);
 }
 
 /// `Yᵀ s` on the forward pass in `data`: the s-twist recursion and `Φᵢᵀ ωᵢ` per body.
