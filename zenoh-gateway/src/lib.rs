@@ -1,0 +1,7 @@
+//! hilo over Zenoh. The loop's processes keep speaking iceoryx2 on their own machine;
+//! this crate carries their messages between machines:
+//!
+//! - `endpoint`: the Zenoh session of one side (`--listen` or `--connect`, loopback
+//!   by default, no multicast scouting: a session reaches exactly the peer it names).
+
+pub mod endpoint;
