@@ -8,26 +8,26 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 /// The example's binary next to `hilo`, brought up to date first (a stale one from
-/// before a change of the controller flags would fail for that reason). Built with the
-/// profile `hilo` was built with: under `cargo test` that is the `test` profile, which
-/// `cargo test --workspace` has already used for it (the example has tests of its own),
-/// so this is a no-op there.
+/// before a change of the controller flags would fail for that reason). Under `cargo
+/// test` it is brought up to date the way `cargo test --workspace` builds it — same
+/// package selection, so the same feature unification — which makes this a no-op inside
+/// the suite's own run (a `cargo build -p` here resolved the dependencies' features for
+/// one package and rebuilt them: two minutes of CI). Under a release `hilo`, a release
+/// build of the example.
 fn own_controller() -> PathBuf {
     let bin = PathBuf::from(hilo()).with_file_name("own-controller");
     let release = PathBuf::from(hilo()).parent().unwrap().ends_with("release");
     let mut cmd = std::process::Command::new(env!("CARGO"));
-    cmd.args([
-        "build",
-        "--quiet",
-        "-p",
-        "hilo-own-controller",
-        "--bin",
-        "own-controller",
-    ]);
-    cmd.args(["--profile", if release { "release" } else { "test" }]);
+    if release {
+        cmd.args(["build", "--quiet", "--release", "-p", "hilo-own-controller"]);
+    } else {
+        cmd.args(["test", "--quiet", "--workspace", "--no-run"]);
+    }
+    let out = cmd.output().unwrap();
     assert!(
-        cmd.status().unwrap().success(),
-        "cannot build own-controller"
+        out.status.success(),
+        "cannot build own-controller: {}",
+        String::from_utf8_lossy(&out.stderr)
     );
     bin
 }
