@@ -209,6 +209,7 @@ pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
                 name: s.name.clone(),
                 kind: s.controller.kind().as_str().to_string(),
                 rate_hz: s.run.rate_hz,
+                joints: s.n_joints(),
             }),
             Err(e) => eprintln!("hilo bench: skipping {}: {e}", f.display()),
         }
@@ -803,6 +804,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
     let reference = ctrls[0].name.clone();
     rep.ratios = pairs::paired_ratios(&rep.cells, &rep.baselines, &reference);
     rep.compute_p999_ns_max = rep.ratios.compute_p999_ns_max;
+    rep.compute_p999_ns_max_4dof = rep.ratios.compute_p999_ns_max_4dof;
     rep.compute_p999_ns_by_controller = report::compute_by_controller(&rep.cells);
     rep.monitor_effect = report::monitor_effect(&rep.cells);
     rep.targets = report::targets(&rep.ratios, &rep.cells, rep.soak.as_deref(), &reference);
@@ -876,6 +878,11 @@ fn print_summary(r: &BenchReport) {
         "compute_p999_ns_max",
         q.compute_p999_ns_max.map_or("—".to_string(), fmt_ns)
     );
+    println!(
+        "  {:<34} {}",
+        "compute_p999_ns_max_4dof",
+        q.compute_p999_ns_max_4dof.map_or("—".to_string(), fmt_ns)
+    );
     for t in &r.targets {
         println!(
             "  target {:<40} want {:<10} {}",
@@ -916,6 +923,7 @@ mod tests {
             name: "fl-pd".into(),
             kind: "fl-pd".into(),
             rate_hz: 1000.0,
+            joints: 4,
         }
     }
 

@@ -52,6 +52,10 @@ pub struct Controller {
     pub kind: String,
     /// The scenario's own rate (lockstep cells keep its dt).
     pub rate_hz: f64,
+    /// The robot's joints (4 for the seed robots, n for a URDF chain): the compute
+    /// target is for the 4-DOF laws.
+    #[serde(default)]
+    pub joints: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -128,6 +132,9 @@ pub struct CellResult {
     pub rate_hz: u32,
     pub controller: String,
     pub scenario: String,
+    /// The robot's joints (0 in a report from before this field).
+    #[serde(default)]
+    pub joints: usize,
     pub monitors: u32,
     pub rt: bool,
     pub cycles: u64,
@@ -278,6 +285,7 @@ pub fn run_cell(
         },
         controller: spec.controller.kind.clone(),
         scenario: spec.controller.name.clone(),
+        joints: spec.controller.joints,
         monitors: spec.monitors,
         monitor_feed: if spec.direct_feed { "direct" } else { "tap" }.into(),
         rt: spec.rt,

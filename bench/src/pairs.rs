@@ -125,6 +125,7 @@ pub fn paired_ratios(cells: &[CellResult], bl: &[Baseline], reference: &str) -> 
         .collect();
     let mut out = combine(&per);
     out.compute_p999_ns_max = all.compute_p999_ns_max;
+    out.compute_p999_ns_max_4dof = all.compute_p999_ns_max_4dof;
     // A ratio the pairs do not cover (the floor is not in them) keeps its single value.
     for (_, field) in PAIRED {
         if field(&mut out).is_none() {

@@ -73,6 +73,10 @@ pub struct Ratios {
     pub loop_transport_vs_iceoryx2_p50: Option<f64>,
     /// The worst controller's compute p99.9 (each controller's lockstep spin cell), ns.
     pub compute_p999_ns_max: Option<u64>,
+    /// The same over the 4-DOF controllers only (the seed robots; the target's scope):
+    /// URDF chains run the generic n-joint algorithms, several times longer.
+    #[serde(default)]
+    pub compute_p999_ns_max_4dof: Option<u64>,
     /// Lockstep hybrid round trip p50 / lockstep spin p50.
     #[serde(default)]
     pub hybrid_vs_spin_lockstep_p50: Option<f64>,
@@ -155,6 +159,9 @@ pub struct BenchReport {
     pub ratios: Ratios,
     /// Same as `ratios.compute_p999_ns_max` (the targets name it at top level too).
     pub compute_p999_ns_max: Option<u64>,
+    /// Same as `ratios.compute_p999_ns_max_4dof`.
+    #[serde(default)]
+    pub compute_p999_ns_max_4dof: Option<u64>,
     pub compute_p999_ns_by_controller: BTreeMap<String, u64>,
     pub targets: Vec<Target>,
     pub monitor_effect: Vec<MonitorEffect>,
@@ -270,7 +277,27 @@ pub fn compute_ratios(cells: &[CellResult], bl: &[Baseline], reference: &str) ->
         out.paced1k_hybrid_cpu_controller_pct = Some(h.cpu.controller_pct);
     }
     out.compute_p999_ns_max = compute_by_controller(cells).values().copied().max();
+    out.compute_p999_ns_max_4dof = compute_max_4dof(cells);
     out
+}
+
+/// The worst compute p99.9 of the controllers whose robot has 4 joints (cells from a
+/// report without the joint count have 0 and are not counted).
+pub fn compute_max_4dof(cells: &[CellResult]) -> Option<u64> {
+    let four: Vec<CellResult> = cells.iter().filter(|c| c.joints == 4).cloned().collect();
+    compute_by_controller(&four).values().copied().max()
+}
+
+/// The 4-DOF controllers, by name (the scope of `compute_p999_ns_max_4dof`).
+pub fn controllers_4dof(cells: &[CellResult]) -> Vec<String> {
+    let mut v: Vec<String> = cells
+        .iter()
+        .filter(|c| c.joints == 4)
+        .map(|c| c.scenario.clone())
+        .collect();
+    v.sort();
+    v.dedup();
+    v
 }
 
 /// Each controller's compute p99.9 in its quietest lockstep spin cell (pinned, no
@@ -486,7 +513,14 @@ pub fn targets(
             "≤ 1000 ns",
             r.compute_p999_ns_max.map(|v| v as f64),
             1000.0,
-            String::new(),
+            "every controller, URDF chains included".into(),
+        ),
+        target(
+            "compute_p999_ns_max_4dof",
+            "≤ 1000 ns",
+            r.compute_p999_ns_max_4dof.map(|v| v as f64),
+            1000.0,
+            format!("4-DOF controllers: {}", controllers_4dof(cells).join(", ")),
         ),
     ];
     let soak_cell = soak.and_then(|id| cells.iter().find(|c| c.id == id));
@@ -853,6 +887,32 @@ mod tests {
         assert_eq!(r.wake_vs_nanosleep_p99, Some(100.0 / 250_000.0));
         assert_eq!(r.wake_vs_nanosleep_p99_event, Some(0.1));
         assert_eq!(r.compute_p999_ns_max, Some(900));
+    }
+
+    #[test]
+    fn the_4dof_compute_max_leaves_out_urdf_chains_and_unknown_joint_counts() {
+        let mut fl = cell("a", "spin", 0, 0, true, "fl-pd");
+        fl.joints = 4;
+        let mut imp = cell("b", "spin", 0, 0, true, "impedance");
+        imp.joints = 4;
+        imp.compute_ns.p999 = 1200;
+        let mut panda = cell("c", "spin", 0, 0, true, "panda-fl-pd");
+        panda.joints = 7;
+        panda.compute_ns.p999 = 5000;
+        // An old report's cell: no joint count, not counted as 4-DOF.
+        let old = cell("d", "spin", 0, 0, true, "old");
+        let cells = vec![fl, imp, panda, old];
+        let r = compute_ratios(&cells, &baselines(), "fl-pd");
+        assert_eq!(r.compute_p999_ns_max, Some(5000));
+        assert_eq!(r.compute_p999_ns_max_4dof, Some(1200));
+        let t = targets(&r, &cells, None, "fl-pd");
+        let four = t
+            .iter()
+            .find(|t| t.name == "compute_p999_ns_max_4dof")
+            .unwrap();
+        assert_eq!(four.met, Some(false));
+        assert!(four.note.ends_with("fl-pd, impedance"), "{}", four.note);
+        assert_eq!(compute_max_4dof(&cells[3..]), None);
     }
 
     #[test]
