@@ -9,7 +9,16 @@
 //! telemetry publish would do), `--ftz` sets flush-to-zero/denormals-are-zero (slow
 //! subnormal arithmetic), `--twin` times each update also on a copy of the law with the
 //! same input (a slow path of the law's own is slow on both; an interruption on one),
-//! `--cpu N --fifo P --mlock` as the loop roles do.
+//! `--cpu N --fifo P --mlock` as the loop roles do. With `--cpu N` it also counts the
+//! interrupts CPU N took during the run (/proc/interrupts, by kind) and how many of
+//! them would have landed inside an update if they fell at random times (interrupts ×
+//! the share of the run's wall time spent inside `update()`): beside the count of slow
+//! updates, that says whether interruptions account for the tail.
+//!
+//! `--clock-gaps S` runs no law: it reads the clock back to back for S seconds and
+//! counts the gaps between two reads longer than 1 µs and 5 µs, beside the interrupts
+//! the guest saw on that CPU: gaps the guest has no interrupt for are the host's (a VM
+//! exit, the vCPU descheduled for a moment).
 //!
 //! `cargo run --release -p hilo-controller --example compute_probe -- scenarios/adaptive-task-type2.toml --cpu 0`
 
@@ -27,10 +36,13 @@ struct Opts {
     evict_kb: usize,
     ftz: bool,
     twin: bool,
+    clock_gaps_s: f64,
 }
 
 struct Probe {
     opts: Opts,
+    /// `--cpu`: whose interrupts to count.
+    cpu: Option<usize>,
     q0: [f64; 4],
     dt: f64,
 }
@@ -66,6 +78,9 @@ impl LawVisitor for Probe {
             f_ext: [0.0; 3],
         });
         let u0 = usage();
+        let irq0 = self.cpu.map(irq_counts);
+        let steal0 = shared::clock::steal_ns();
+        let wall0 = now_ns();
         for k in 0..n {
             let x = LawInput {
                 t: k as f64 * self.dt,
@@ -97,6 +112,17 @@ impl LawVisitor for Probe {
             }
         }
         let u1 = usage();
+        let wall = now_ns() - wall0;
+        if let (Some(cpu), Some(before)) = (self.cpu, irq0) {
+            let busy: u64 = times.iter().sum();
+            print_irqs(cpu, &before, &irq_counts(cpu), busy as f64 / wall as f64);
+        }
+        if let (Some(a), Some(b)) = (steal0, shared::clock::steal_ns()) {
+            println!(
+                "steal (all CPUs) during the run: {}",
+                fmt_ns(b.saturating_sub(a))
+            );
+        }
         let mut h = LatencyHistogram::new();
         for &t in &times {
             h.record(t);
@@ -155,6 +181,72 @@ impl LawVisitor for Probe {
     }
 }
 
+/// Interrupts taken by `cpu` so far, by kind (the first column of /proc/interrupts).
+fn irq_counts(cpu: usize) -> Vec<(String, u64)> {
+    let text = std::fs::read_to_string("/proc/interrupts").unwrap_or_default();
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let (name, rest) = l.split_once(':')?;
+            let v = rest.split_whitespace().nth(cpu)?.parse().ok()?;
+            Some((name.trim().to_string(), v))
+        })
+        .collect()
+}
+
+/// The interrupts of the run and how many would fall inside an update at random.
+fn print_irqs(cpu: usize, before: &[(String, u64)], after: &[(String, u64)], share: f64) {
+    let mut kinds: Vec<(String, u64)> = after
+        .iter()
+        .filter_map(|(k, v)| {
+            let b = before.iter().find(|(kb, _)| kb == k).map_or(0, |x| x.1);
+            (v > &b).then(|| (k.clone(), v - b))
+        })
+        .collect();
+    kinds.sort_by_key(|k| std::cmp::Reverse(k.1));
+    let total: u64 = kinds.iter().map(|k| k.1).sum();
+    let list: Vec<String> = kinds.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    println!(
+        "cpu {cpu}: {total} interrupts ({}); {:.1} % of the wall time inside update(), so ≈ {:.0} would land in one",
+        list.join(", "),
+        share * 100.0,
+        total as f64 * share
+    );
+}
+
+/// Read the clock back to back for `secs`: gaps > 1 µs and > 5 µs between two reads,
+/// and the interrupts the guest counted on `cpu` meanwhile.
+fn clock_gaps(cpu: Option<usize>, secs: f64) {
+    let irq0 = cpu.map(irq_counts);
+    let steal0 = shared::clock::steal_ns();
+    let t0 = now_ns();
+    let end = t0 + (secs * 1e9) as u64;
+    let (mut prev, mut over1, mut over5, mut lost) = (t0, 0u64, 0u64, 0u64);
+    while prev < end {
+        let t = now_ns();
+        let d = t - prev;
+        if d > 1000 {
+            over1 += 1;
+            lost += d;
+            if d > 5000 {
+                over5 += 1;
+            }
+        }
+        prev = t;
+    }
+    println!(
+        "clock gaps in {secs} s: {over1} > 1 µs ({:.0}/s), {over5} > 5 µs, {} lost in them",
+        over1 as f64 / secs,
+        fmt_ns(lost)
+    );
+    if let (Some(c), Some(b)) = (cpu, irq0) {
+        print_irqs(c, &b, &irq_counts(c), 1.0);
+    }
+    if let (Some(a), Some(b)) = (steal0, shared::clock::steal_ns()) {
+        println!("steal (all CPUs): {}", fmt_ns(b.saturating_sub(a)));
+    }
+}
+
 fn set_ftz() {
     #[cfg(target_arch = "x86_64")]
     #[allow(deprecated)]
@@ -173,6 +265,7 @@ fn main() {
         evict_kb: 0,
         ftz: false,
         twin: false,
+        clock_gaps_s: 0.0,
     };
     let (mut cpu, mut fifo, mut mlock) = (None, None, false);
     let num = |v: Option<String>, what: &str| -> usize {
@@ -190,6 +283,7 @@ fn main() {
             "--mlock" => mlock = true,
             "--ftz" => opts.ftz = true,
             "--twin" => opts.twin = true,
+            "--clock-gaps" => opts.clock_gaps_s = num(args.next(), "--clock-gaps") as f64,
             _ => file = Some(PathBuf::from(a)),
         }
     }
@@ -204,8 +298,13 @@ fn main() {
     if opts.ftz {
         set_ftz();
     }
+    if opts.clock_gaps_s > 0.0 {
+        clock_gaps(cpu, opts.clock_gaps_s);
+        return;
+    }
     let probe = Probe {
         opts,
+        cpu,
         q0: sc.q0.four(),
         dt: sc.run.dt(),
     };
