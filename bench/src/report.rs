@@ -288,6 +288,16 @@ pub fn compute_max_4dof(cells: &[CellResult]) -> Option<u64> {
     compute_by_controller(&four).values().copied().max()
 }
 
+/// The 4-DOF target's note: which controllers it covers.
+fn four_dof_note(cells: &[CellResult]) -> String {
+    let names = controllers_4dof(cells);
+    if names.is_empty() {
+        // A report from before cells carried the joint count.
+        return "no joint counts in this report".into();
+    }
+    format!("4-DOF controllers: {}", names.join(", "))
+}
+
 /// The 4-DOF controllers, by name (the scope of `compute_p999_ns_max_4dof`).
 pub fn controllers_4dof(cells: &[CellResult]) -> Vec<String> {
     let mut v: Vec<String> = cells
@@ -520,7 +530,7 @@ pub fn targets(
             "≤ 1000 ns",
             r.compute_p999_ns_max_4dof.map(|v| v as f64),
             1000.0,
-            format!("4-DOF controllers: {}", controllers_4dof(cells).join(", ")),
+            four_dof_note(cells),
         ),
     ];
     let soak_cell = soak.and_then(|id| cells.iter().find(|c| c.id == id));
