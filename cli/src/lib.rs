@@ -7,6 +7,7 @@
 pub mod args;
 pub mod cli_main;
 pub mod supervise;
+pub mod transport;
 
 pub use args::{CommonArgs, WaitMode};
 pub use cli_main::run_cli;

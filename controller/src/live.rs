@@ -31,6 +31,8 @@ use hilo_model::rbd::{self, Data, MAX_DOF};
 pub struct LiveArgs {
     #[command(flatten)]
     pub common: CommonArgs,
+    #[command(flatten)]
+    pub transport: hilo_cli::transport::TransportArgs,
     /// Keep running after the plant's final state (wait for the next plant run).
     #[arg(long)]
     pub stay: bool,
@@ -466,6 +468,10 @@ where
 /// The loop around whatever [`Served`] law the scenario configured.
 fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
     let common = &args.common;
+    // Across machines: the gateway carries the session's loop over Zenoh.
+    let _gateway = args
+        .transport
+        .start_gateway("controller", &common.session)?;
     let sess = Session::join(&common.session, "controller")?;
     let ports = open_ports(&sess, common, sc)?;
     shared::realtime::apply("controller", common.cpu, common.fifo, common.mlock);

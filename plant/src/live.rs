@@ -37,6 +37,8 @@ const WAITING_LOG_NS: u64 = 1_000_000_000;
 pub struct LiveArgs {
     #[command(flatten)]
     pub common: CommonArgs,
+    #[command(flatten)]
+    pub transport: hilo_cli::transport::TransportArgs,
     /// Torque deadline after each tick, µs (default: the scenario's fraction of the period, ½).
     #[arg(long, value_name = "US")]
     pub deadline_us: Option<f64>,
@@ -66,6 +68,11 @@ pub fn run(args: &LiveArgs) -> Result<()> {
         }
     }
     signals::install();
+    // Across machines: the gateway carries the session's loop over Zenoh (it stops
+    // when this guard drops, after the final state went out).
+    let _gateway = args
+        .transport
+        .start_gateway("plant", &args.common.session)?;
     if let Some(model) = &scenario.urdf {
         let phys = ChainPhysics::new(model.as_ref().clone(), &scenario);
         return run_with(phys, &scenario, args);

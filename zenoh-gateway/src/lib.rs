@@ -3,5 +3,7 @@
 //!
 //! - `endpoint`: the Zenoh session of one side (`--listen` or `--connect`, loopback
 //!   by default, no multicast scouting: a session reaches exactly the peer it names).
+//! - `gateway`: `hilo-zenoh loop`, one side of a loop across machines.
 
 pub mod endpoint;
+pub mod gateway;
