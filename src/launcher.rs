@@ -76,6 +76,8 @@ pub struct RunArgs {
     /// 127.0.0.1:8765): the monitor does; connect with the Foxglove app.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
     pub foxglove: Option<String>,
+    #[command(flatten)]
+    pub zenoh: crate::zenoh_run::ZenohRunArgs,
 }
 
 impl RunArgs {
@@ -343,13 +345,15 @@ fn start_roles(
         v.extend(extra.iter().map(|s| s.to_string()));
         v
     };
-    let plant_args = with(if args.pin { &["--cpu=1"] } else { &[] });
-    let controller_args = with(match (args.pin, args.no_subtask) {
+    let mut plant_args = with(if args.pin { &["--cpu=1"] } else { &[] });
+    let mut controller_args = with(match (args.pin, args.no_subtask) {
         (false, false) => &[],
         (true, false) => &["--cpu=0"],
         (false, true) => &["--no-subtask"],
         (true, true) => &["--cpu=0", "--no-subtask"],
     });
+    args.zenoh
+        .apply(&common.session, &mut plant_args, &mut controller_args);
     let log = |role: &str| tui.then(|| dir.log_of(role));
     let mut procs = vec![Proc::start(&role_spec(
         exe,
@@ -535,11 +539,23 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     if let Some(a) = &args.foxglove {
         monitor::foxglove::parse_addr(a).map_err(|e| HiloError::Usage(e.to_string()))?;
     }
+    let builtin = !matches!(
+        sc.controller,
+        shared::scenario::ControllerConfig::Command(_)
+    );
+    args.zenoh.validate(&common.session, builtin)?;
     let cfg = claim_session(&common.session)?;
+    let zc = crate::zenoh_run::controller_session(&common.session);
+    if args.zenoh.zenoh() {
+        claim_session(&zc)?;
+    }
     let code = run_claimed(args, &sc, &common, &cfg);
     // Nothing of a finished session stays behind, not even iceoryx2's management
     // file: also when the run failed after its roles had started (an early `?`).
     shared::leftovers::remove_if_unused(&common.session);
+    if args.zenoh.zenoh() {
+        shared::leftovers::remove_if_unused(&zc);
+    }
     code
 }
 

@@ -9,6 +9,7 @@ mod model_cmd;
 mod param_cmd;
 mod replay;
 mod soak;
+mod zenoh_run;
 
 use clap::{Parser, Subcommand};
 use hilo_bench as bench;

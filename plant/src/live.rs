@@ -280,6 +280,9 @@ struct Plant<'a, P> {
     waiting_logged: bool,
     in_fallback_logged: bool,
     bad_joints_logged: bool,
+    /// The controller whose answer was taken last, and whether another was named.
+    controller_id: u64,
+    other_controller_logged: bool,
 }
 
 impl<'a, P: Physics> Plant<'a, P> {
@@ -323,6 +326,8 @@ impl<'a, P: Physics> Plant<'a, P> {
             waiting_logged: false,
             in_fallback_logged: false,
             bad_joints_logged: false,
+            controller_id: 0,
+            other_controller_logged: false,
         }
     }
 
@@ -504,7 +509,10 @@ impl<'a, P: Physics> Plant<'a, P> {
     /// Count a received torque by its verdict; the accepted one is measured.
     fn take(&mut self, t: &TorqueMsg, a: u64) {
         match self.cycle.classify(t) {
-            Verdict::Accept => self.measure(t, a),
+            Verdict::Accept => {
+                self.controller_id = t.controller_id;
+                self.measure(t, a)
+            }
             Verdict::Repeat => self.c.repeats += 1,
             Verdict::HandshakeExtra => {}
             Verdict::Stale | Verdict::Foreign => {
@@ -514,8 +522,22 @@ impl<'a, P: Physics> Plant<'a, P> {
             Verdict::Duplicate => {
                 self.c.duplicate += 1;
                 self.tap_torque(t);
+                self.note_other_controller(t);
             }
         }
+    }
+
+    /// A second controller answering too (a stray process in the session, or one
+    /// more gateway on the network): say so once; only one answer per cycle is taken.
+    fn note_other_controller(&mut self, t: &TorqueMsg) {
+        if self.other_controller_logged || t.controller_id == self.controller_id {
+            return;
+        }
+        eprintln!(
+            "plant: a second controller (id {}) answers beside controller {}; its duplicate answers are refused (duplicate_torques)",
+            t.controller_id, self.controller_id
+        );
+        self.other_controller_logged = true;
     }
 
     #[inline]
