@@ -8,6 +8,7 @@ pub mod gap;
 pub mod matrix;
 pub mod pairs;
 pub mod report;
+pub mod zenoh_cells;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -93,6 +94,10 @@ pub struct BenchArgs {
     /// short round of their cells and baselines, alternating); the spread is reported.
     #[arg(long, default_value_t = 5, value_name = "N")]
     pub pairs: u32,
+    /// Only the same-run cells of the loop over Zenoh and their iceoryx2 twins
+    /// (lockstep and paced 1 kHz; they are part of every other plan too).
+    #[arg(long)]
+    pub zenoh_only: bool,
     /// Print the plan and exit.
     #[arg(long)]
     pub list: bool,
@@ -260,6 +265,9 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
     if ctrls.is_empty() {
         return Err("no usable scenario files (give --scenarios)".into());
     }
+    if a.zenoh_only {
+        return Ok(zenoh_cells::items(a, &ctrls[0]));
+    }
     let spin_iters = a.iters.max(100);
     let block_iters = (a.iters / 5).max(100);
     let mut items = Vec::new();
@@ -294,6 +302,7 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
             soak: false,
             direct_feed: false,
             pair: None,
+            zenoh: false,
         })
     };
     // The twin of a 16-monitor cell whose monitors bypass the plant's tap.
@@ -329,10 +338,12 @@ pub fn plan(a: &BenchArgs, ctrls: &[Controller]) -> Result<Vec<Item>, String> {
         items.push(cell(WaitMode::Event, Mode::Lockstep, r, 0, true, secs));
         items.push(cell(WaitMode::Event, Mode::Paced(1000), r, 0, true, secs));
         items.push(cell(WaitMode::Spin, Mode::Paced(10_000), r, 0, true, secs));
+        items.extend(zenoh_cells::items(a, r));
         items.extend(pair_rounds(a, r, true)?);
         return Ok(items);
     }
     items.push(bl("floor", "spin", true, 0, spin_iters));
+    items.extend(zenoh_cells::items(a, &ctrls[0]));
     for &rt in &rts {
         for &w in &waits {
             let (ws, n) = match w {
@@ -435,6 +446,7 @@ pub fn pair_rounds(a: &BenchArgs, r: &Controller, rt: bool) -> Result<Vec<Item>,
                 soak: false,
                 direct_feed: false,
                 pair: Some(k),
+                zenoh: false,
             })
         };
         let mut round = vec![
@@ -876,6 +888,9 @@ fn print_summary(r: &BenchReport) {
         "compute_p999_ns_max",
         q.compute_p999_ns_max.map_or("—".to_string(), fmt_ns)
     );
+    for line in zenoh_cells::summary_lines(&r.cells) {
+        println!("{line}");
+    }
     for t in &r.targets {
         println!(
             "  target {:<40} want {:<10} {}",

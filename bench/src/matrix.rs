@@ -73,6 +73,9 @@ pub struct CellSpec {
     pub direct_feed: bool,
     /// The interleaved pair (round) of the headline ratios this cell belongs to.
     pub pair: Option<u32>,
+    /// Plant and controller across loopback Zenoh through their gateways
+    /// (bench/src/zenoh_cells.rs).
+    pub zenoh: bool,
 }
 
 impl CellSpec {
@@ -91,6 +94,7 @@ impl CellSpec {
             if self.rt { "rt" } else { "nort" },
             if self.soak { "-soak" } else { "" }
         ) + &self.pair.map_or(String::new(), |k| format!("-pair{k}"))
+            + if self.zenoh { "-zenoh" } else { "" }
     }
     /// Expected wall time (for the ETA and the timeout), s.
     pub fn expected_s(&self) -> f64 {
@@ -171,6 +175,16 @@ pub struct CellResult {
     /// The interleaved pair (round) of the headline ratios; `None`: a matrix cell.
     #[serde(default)]
     pub pair: Option<u32>,
+    /// `iceoryx2` or `zenoh-tcp` (the loop across loopback Zenoh).
+    #[serde(default = "default_transport")]
+    pub transport: String,
+    /// Why a cell did not run without having failed (`not built`).
+    #[serde(default)]
+    pub note: Option<String>,
+}
+
+fn default_transport() -> String {
+    "iceoryx2".into()
 }
 
 impl CellResult {
@@ -284,8 +298,28 @@ pub fn run_cell(
         load1: load1(),
         hist_log: hlog_rel.clone(),
         pair: spec.pair,
+        transport: if spec.zenoh {
+            super::zenoh_cells::TRANSPORT
+        } else {
+            "iceoryx2"
+        }
+        .into(),
         ..CellResult::default()
     };
+    let (mut plant_extra, mut ctl_extra) = (Vec::new(), Vec::new());
+    if spec.zenoh {
+        if !super::zenoh_cells::gateway_built(exe) {
+            result.note = Some(super::zenoh_cells::NOT_BUILT.into());
+            return result;
+        }
+        match super::zenoh_cells::free_endpoint() {
+            Ok(ep) => (plant_extra, ctl_extra) = super::zenoh_cells::role_args(&session, &ep),
+            Err(e) => {
+                result.failure = Some(e);
+                return result;
+            }
+        }
+    }
 
     let det = gaps.start();
     let steal0 = shared::clock::steal_ns().unwrap_or(0);
@@ -321,12 +355,16 @@ pub fn run_cell(
     }
     let mut ctl = vec!["controller".to_string()];
     ctl.extend(rt_args(0));
+    // The controller's own --session (across Zenoh) comes after the common one: the
+    // last wins.
+    ctl.extend(ctl_extra);
     ctl.push(format!(
         "--report={}",
         tmp.join("controller.json").display()
     ));
     let mut plant = vec!["plant".to_string()];
     plant.extend(rt_args(1));
+    plant.extend(plant_extra);
     plant.push(format!("--report={}", tmp.join("plant.json").display()));
     plant.push(format!("--hist-log={}", dir.join(&hlog_rel).display()));
     for (name, args, log) in [
@@ -360,8 +398,10 @@ pub fn run_cell(
         result.gaps = d.stop().0;
     }
     // The session's resources (a killed role leaves some behind).
-    if let Ok(cfg) = hilo_wire::session::session_config(&session) {
-        let _ = hilo_wire::session::cleanup_dead_nodes(&cfg);
+    for s in [session.clone(), format!("{session}z")] {
+        if let Ok(cfg) = hilo_wire::session::session_config(&s) {
+            let _ = hilo_wire::session::cleanup_dead_nodes(&cfg);
+        }
     }
 
     let p: Option<PlantFigures> = read_json(&tmp.join("plant.json"));

@@ -763,6 +763,7 @@ pub fn markdown(r: &BenchReport) -> String {
             );
         }
     }
+    m.push_str(&crate::zenoh_cells::markdown(&r.cells));
     let _ = writeln!(
         m,
         "\nHdrHistogram interval logs (one tagged interval per quantity, values in ns) are in `hlog/`; \
