@@ -101,6 +101,8 @@ impl CellSpec {
         let run = match self.mode {
             Mode::Lockstep => {
                 let per = match self.wait {
+                    // Four more processes' wake-ups and TCP per cycle (ms on a busy VM).
+                    _ if self.zenoh => 5e-3,
                     WaitMode::Spin => 3e-6,
                     WaitMode::Hybrid => 10e-6,
                     WaitMode::Event => 120e-6,
@@ -355,8 +357,17 @@ pub fn run_cell(
     }
     let mut ctl = vec!["controller".to_string()];
     ctl.extend(rt_args(0));
-    // The controller's own --session (across Zenoh) comes after the common one: the
-    // last wins.
+    if spec.zenoh {
+        // Across Zenoh the controller has a local session of its own.
+        let own = format!("--session={session}");
+        let theirs = format!(
+            "--session={}",
+            super::zenoh_cells::controller_session(&session)
+        );
+        ctl.iter_mut()
+            .filter(|a| **a == own)
+            .for_each(|a| *a = theirs.clone());
+    }
     ctl.extend(ctl_extra);
     ctl.push(format!(
         "--report={}",
@@ -398,7 +409,10 @@ pub fn run_cell(
         result.gaps = d.stop().0;
     }
     // The session's resources (a killed role leaves some behind).
-    for s in [session.clone(), format!("{session}z")] {
+    for s in [
+        session.clone(),
+        super::zenoh_cells::controller_session(&session),
+    ] {
         if let Ok(cfg) = hilo_wire::session::session_config(&s) {
             let _ = hilo_wire::session::cleanup_dead_nodes(&cfg);
         }

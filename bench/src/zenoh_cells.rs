@@ -68,8 +68,13 @@ pub fn gateway_built(exe: &Path) -> bool {
     exe.with_file_name("hilo-zenoh").is_file()
 }
 
-/// The roles' extra arguments across the link: (plant, controller); the controller
-/// gets its own local session `<session>z`.
+/// The controller's own local session across the link.
+pub fn controller_session(session: &str) -> String {
+    format!("{session}z")
+}
+
+/// The roles' extra arguments across the link: (plant, controller). The controller's
+/// `--session` is replaced by [`controller_session`] by the caller (clap takes it once).
 pub fn role_args(session: &str, endpoint: &str) -> (Vec<String>, Vec<String>) {
     let link = format!("--link={session}");
     let plant = vec![
@@ -78,7 +83,6 @@ pub fn role_args(session: &str, endpoint: &str) -> (Vec<String>, Vec<String>) {
         link.clone(),
     ];
     let controller = vec![
-        format!("--session={session}z"),
         "--transport=zenoh".into(),
         format!("--connect={endpoint}"),
         link,
@@ -190,7 +194,11 @@ mod tests {
         assert!(
             p.contains(&"--listen=tcp/127.0.0.1:9".into()) && p.contains(&"--link=bench1c2".into())
         );
-        assert!(c.contains(&"--session=bench1c2z".into()) && c.contains(&"--link=bench1c2".into()));
+        assert!(
+            c.contains(&"--link=bench1c2".into())
+                && c.contains(&"--connect=tcp/127.0.0.1:9".into())
+        );
+        assert_eq!(controller_session("bench1c2"), "bench1c2z");
     }
 
     #[test]
