@@ -37,6 +37,8 @@ const WAITING_LOG_NS: u64 = 1_000_000_000;
 pub struct LiveArgs {
     #[command(flatten)]
     pub common: CommonArgs,
+    #[command(flatten)]
+    pub transport: hilo_cli::transport::TransportArgs,
     /// Torque deadline after each tick, µs (default: the scenario's fraction of the period, ½).
     #[arg(long, value_name = "US")]
     pub deadline_us: Option<f64>,
@@ -66,6 +68,11 @@ pub fn run(args: &LiveArgs) -> Result<()> {
         }
     }
     signals::install();
+    // Across machines: the gateway carries the session's loop over Zenoh (it stops
+    // when this guard drops, after the final state went out).
+    let _gateway = args
+        .transport
+        .start_gateway("plant", &args.common.session)?;
     if let Some(model) = &scenario.urdf {
         let phys = ChainPhysics::new(model.as_ref().clone(), &scenario);
         return run_with(phys, &scenario, args);
@@ -273,6 +280,9 @@ struct Plant<'a, P> {
     waiting_logged: bool,
     in_fallback_logged: bool,
     bad_joints_logged: bool,
+    /// The controller whose answer was taken last, and whether another was named.
+    controller_id: u64,
+    other_controller_logged: bool,
 }
 
 impl<'a, P: Physics> Plant<'a, P> {
@@ -316,6 +326,8 @@ impl<'a, P: Physics> Plant<'a, P> {
             waiting_logged: false,
             in_fallback_logged: false,
             bad_joints_logged: false,
+            controller_id: 0,
+            other_controller_logged: false,
         }
     }
 
@@ -497,7 +509,10 @@ impl<'a, P: Physics> Plant<'a, P> {
     /// Count a received torque by its verdict; the accepted one is measured.
     fn take(&mut self, t: &TorqueMsg, a: u64) {
         match self.cycle.classify(t) {
-            Verdict::Accept => self.measure(t, a),
+            Verdict::Accept => {
+                self.controller_id = t.controller_id;
+                self.measure(t, a)
+            }
             Verdict::Repeat => self.c.repeats += 1,
             Verdict::HandshakeExtra => {}
             Verdict::Stale | Verdict::Foreign => {
@@ -507,8 +522,22 @@ impl<'a, P: Physics> Plant<'a, P> {
             Verdict::Duplicate => {
                 self.c.duplicate += 1;
                 self.tap_torque(t);
+                self.note_other_controller(t);
             }
         }
+    }
+
+    /// A second controller answering too (a stray process in the session, or one
+    /// more gateway on the network): say so once; only one answer per cycle is taken.
+    fn note_other_controller(&mut self, t: &TorqueMsg) {
+        if self.other_controller_logged || t.controller_id == self.controller_id {
+            return;
+        }
+        eprintln!(
+            "plant: a second controller (id {}) answers beside controller {}; its duplicate answers are refused (duplicate_torques)",
+            t.controller_id, self.controller_id
+        );
+        self.other_controller_logged = true;
     }
 
     #[inline]
