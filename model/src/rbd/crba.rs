@@ -1,35 +1,79 @@
 //! Composite rigid-body algorithm: the joint-space inertia matrix `M(q)`.
 //!
-//! In the root frame (Pinocchio's WORLD convention): with every body's inertia and
-//! motion subspace expressed in root axes, the composite inertia of the subtree at i is
-//! a plain sum `Ĩᵢ = Σ_{k≥i} ⁰Iₖ`, and `M_ji = ⁰Sⱼ · (Ĩᵢ ⁰Sᵢ)` for j ≤ i needs no
-//! transform up the chain — one 6-term dot product per entry.
+//! In body frames (Pinocchio's LOCAL convention). Backwards from the tip, the composite
+//! inertia of the subtree at i, in frame i, is `Ĩᵢ = Iᵢ + ⁱXᵢ₊₁* Ĩᵢ₊₁`; column i of M
+//! starts as the force `Fᵢ = Ĩᵢ Sᵢ` and is carried one frame down per level, where
+//! `M_ji = Sⱼᵀ F` is one entry of F for a revolute joint about a unit axis
+//! ([`super::subspace`]). Per level: the joint's own placement (no composition to the
+//! root), one inertia transform and one force transform per open column — where the
+//! root-frame form needs a root placement, an inertia rotated to root axes and a
+//! six-term dot per entry.
+//!
+//! Row 0 is the exception: instead of carrying every open column (and Ĩ₁) into frame 0
+//! for one entry each, S₀ is carried up into frame 1 once (`Sᵀ X* F = (X⁻¹ S) · F`), so
+//! joint 0's placement — and its `sin_cos` — is never needed: M does not depend on q₀.
 
-use super::data::Data;
-use super::model::{Model, MAX_DOF};
-use super::spatial::{Motion, Se3, SymInertia};
+use super::data::{Data, MatN};
+use super::model::{Joint, Model};
+use super::spatial::{Force, Se3, SymInertia};
 
 /// `M(q)` into `data.m` (both triangles filled).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     let n = model.nv();
     debug_assert_eq!(q.len(), n);
-    let mut s_world = [Motion::ZERO; MAX_DOF];
-    let mut o = Se3::IDENTITY;
-    for (i, joint) in model.joints.iter().enumerate() {
-        // The placements are not stored (CRBA's only result is M): 24 stores per body
-        // saved.
-        o = o.compose(&joint.transform(q[i]));
-        s_world[i] = joint.subspace_in(&o);
-        data.ic[i] = SymInertia::from_inertia(&joint.inertia).act(&o);
+    if n == 0 {
+        return;
     }
+    let joints = &model.joints[..n];
     let mut composite = SymInertia::ZERO;
-    for i in (0..n).rev() {
-        composite = composite.add(&data.ic[i]);
-        let f = composite.mul_motion(&s_world[i]);
-        for (j, s_j) in s_world[..=i].iter().enumerate() {
-            let mji = s_j.dot(&f);
-            data.m[(j, i)] = mji;
-            data.m[(i, j)] = mji;
+    for i in (1..n).rev() {
+        let joint = &joints[i];
+        composite = composite.add(&SymInertia::from_inertia(&joint.inertia));
+        data.fcrb[i] = joint.sym_inertia_s(&composite);
+        row(joint, &data.fcrb[i..n], &mut data.m, i);
+        if i > 1 {
+            let x = joint.transform(q[i]);
+            carry_down(&x, &mut data.fcrb[i..n]);
+            composite = composite.act(&x);
         }
+    }
+    row_zero(model, data, q, &composite);
+}
+
+/// Row i of M (and, by symmetry, column i) from the open columns' forces in frame i.
+#[inline(always)]
+fn row(joint: &Joint, forces: &[Force], m: &mut MatN, i: usize) {
+    for (j, f) in (i..).zip(forces) {
+        let mij = joint.s_dot(f);
+        m[(i, j)] = mij;
+        m[(j, i)] = mij;
+    }
+}
+
+/// The open columns' forces from frame i into its parent's frame.
+#[inline(always)]
+fn carry_down(x: &Se3, forces: &mut [Force]) {
+    for f in forces {
+        *f = x.act_force(f);
+    }
+}
+
+/// Row 0 from frame 1: `composite` is Ĩ₁ in frame 1 (zero for a one-joint chain) and
+/// `data.fcrb[1..n]` the open columns there.
+#[inline(always)]
+fn row_zero(model: &Model, data: &mut Data, q: &[f64], composite: &SymInertia) {
+    let n = model.nv();
+    let j0 = &model.joints[0];
+    let own = j0.s_dot(&j0.sym_inertia_s(&SymInertia::from_inertia(&j0.inertia)));
+    if n == 1 {
+        data.m[(0, 0)] = own;
+        return;
+    }
+    let s0 = model.joints[1].transform(q[1]).act_inv_motion(&j0.subspace());
+    data.m[(0, 0)] = own + s0.dot(&composite.mul_motion(&s0));
+    for (j, f) in (1..n).zip(&data.fcrb[1..n]) {
+        let m0j = s0.dot(f);
+        data.m[(0, j)] = m0j;
+        data.m[(j, 0)] = m0j;
     }
 }

@@ -5,7 +5,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::model::{Model, MAX_DOF};
-use super::spatial::{Force, Mat6, Motion, Se3, SymInertia};
+use super::spatial::{Force, Mat6, Motion, Se3};
 
 /// Capacity of the regressor's columns (10 parameters per body).
 pub const MAX_PARAMS: usize = 10 * MAX_DOF;
@@ -34,8 +34,9 @@ pub struct Data {
     pub w: [Motion; MAX_DOF],
     /// Body forces.
     pub f: [Force; MAX_DOF],
-    /// Body inertias in root-frame axes (CRBA sums them into composites).
-    pub ic: [SymInertia; MAX_DOF],
+    /// CRBA: the forces `Ĩⱼ Sⱼ` of the columns of M still open, in the frame of the
+    /// body being visited (Pinocchio's `Fcrb`).
+    pub fcrb: [Force; MAX_DOF],
     /// Articulated inertias (ABA).
     pub ia: [Mat6; MAX_DOF],
     /// ABA: `U = IA S`, `D⁻¹ = 1 / Sᵀ U`, `u = τ − Sᵀ pA`.
@@ -75,7 +76,7 @@ impl Data {
             a: [Motion::ZERO; MAX_DOF],
             w: [Motion::ZERO; MAX_DOF],
             f: [Force::ZERO; MAX_DOF],
-            ic: [SymInertia::ZERO; MAX_DOF],
+            fcrb: [Force::ZERO; MAX_DOF],
             ia: [Mat6::ZERO; MAX_DOF],
             u_vec: [Force::ZERO; MAX_DOF],
             d_inv: [0.0; MAX_DOF],

@@ -7,7 +7,7 @@
 //! products (a product with an exact zero adds an exact zero).
 
 use super::model::{Joint, JointKind};
-use super::spatial::{Force, Mat6, Motion, Vec3};
+use super::spatial::{Force, Mat6, Motion, SymInertia, Vec3};
 
 /// The cyclic successors (k + 1, k + 2) mod 3 of an axis index.
 #[inline(always)]
@@ -77,6 +77,27 @@ impl Joint {
                 ang: m.c.column(k).into_owned(),
             },
             None => m.mul_motion(&self.subspace()),
+        }
+    }
+
+    /// `I S` for an inertia in its 10-number form (CRBA's `F = Ĩ S`): for S = e₃₊ₖ,
+    /// `(−h × e_k, column k of I_o)`.
+    #[inline(always)]
+    pub fn sym_inertia_s(&self, i: &SymInertia) -> Force {
+        match self.revolute_unit() {
+            Some(k) => {
+                let [xx, xy, yy, xz, yz, zz] = i.i;
+                let ang = match k {
+                    0 => Vec3::new(xx, xy, xz),
+                    1 => Vec3::new(xy, yy, yz),
+                    _ => Vec3::new(xz, yz, zz),
+                };
+                Force {
+                    lin: -cross_unit(&i.h, k, 1.0),
+                    ang,
+                }
+            }
+            None => i.mul_motion(&self.subspace()),
         }
     }
 }
