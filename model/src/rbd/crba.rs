@@ -25,6 +25,12 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
         return;
     }
     let joints = &model.joints[..n];
+    // The placements first, in a pass of their own: `sin_cos` is a call, and every
+    // vector register is caller-saved — inside the backward pass each call would spill
+    // the composite and the open columns.
+    for ((x, joint), &qi) in data.li_m_i[1..n].iter_mut().zip(&joints[1..]).zip(&q[1..]) {
+        *x = joint.transform(qi);
+    }
     let mut composite = SymInertia::ZERO;
     for i in (1..n).rev() {
         let joint = &joints[i];
@@ -32,21 +38,28 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
         data.fcrb[i] = joint.sym_inertia_s(&composite);
         row(joint, &data.fcrb[i..n], &mut data.m, i);
         if i > 1 {
-            let x = joint.transform(q[i]);
-            carry_down(&x, &mut data.fcrb[i..n]);
-            composite = composite.act(&x);
+            let x = &data.li_m_i[i];
+            carry_down(x, &mut data.fcrb[i..n]);
+            composite = composite.act(x);
         }
     }
-    row_zero(model, data, q, &composite);
+    row_zero(model, data, &composite);
 }
 
 /// Row i of M (and, by symmetry, column i) from the open columns' forces in frame i.
 #[inline(always)]
 fn row(joint: &Joint, forces: &[Force], m: &mut MatN, i: usize) {
-    for (j, f) in (i..).zip(forces) {
-        let mij = joint.s_dot(f);
+    let mut put = |j: usize, mij: f64| {
         m[(i, j)] = mij;
         m[(j, i)] = mij;
+    };
+    // The joint's kind matched once per row, not per entry ([`Joint::s_dot`]).
+    match joint.revolute_unit() {
+        Some(k) => (i..).zip(forces).for_each(|(j, f)| put(j, f.ang[k])),
+        None => {
+            let s = joint.subspace();
+            (i..).zip(forces).for_each(|(j, f)| put(j, s.dot(f)));
+        }
     }
 }
 
@@ -58,10 +71,10 @@ fn carry_down(x: &Se3, forces: &mut [Force]) {
     }
 }
 
-/// Row 0 from frame 1: `composite` is Ĩ₁ in frame 1 (zero for a one-joint chain) and
-/// `data.fcrb[1..n]` the open columns there.
+/// Row 0 from frame 1: `composite` is Ĩ₁ in frame 1 (zero for a one-joint chain),
+/// `data.fcrb[1..n]` the open columns there and `data.li_m_i[1]` frame 1 in frame 0.
 #[inline(always)]
-fn row_zero(model: &Model, data: &mut Data, q: &[f64], composite: &SymInertia) {
+fn row_zero(model: &Model, data: &mut Data, composite: &SymInertia) {
     let n = model.nv();
     let j0 = &model.joints[0];
     let own = j0.s_dot(&j0.sym_inertia_s(&SymInertia::from_inertia(&j0.inertia)));
@@ -69,7 +82,7 @@ fn row_zero(model: &Model, data: &mut Data, q: &[f64], composite: &SymInertia) {
         data.m[(0, 0)] = own;
         return;
     }
-    let s0 = model.joints[1].transform(q[1]).act_inv_motion(&j0.subspace());
+    let s0 = data.li_m_i[1].act_inv_motion(&j0.subspace());
     data.m[(0, 0)] = own + s0.dot(&composite.mul_motion(&s0));
     for (j, f) in (1..n).zip(&data.fcrb[1..n]) {
         let m0j = s0.dot(f);

@@ -447,19 +447,24 @@ impl SymInertia {
         let h = r * self.h;
         let p = &x.p;
         let m = self.m;
-        let diag = 2.0 * h.dot(p) + m * p.dot(p);
-        // −p_a h_b − h_a p_b − m p_a p_b for the entry (a, b).
-        let shift = |a: usize, b: usize| -(p[a] * h[b] + h[a] * p[b] + m * p[a] * p[b]);
+        // With g = h + (m/2) p the shift is symmetric in p and g:
+        // (2 h·p + m p·p) δ_ab − (p_a h_b + h_a p_b + m p_a p_b) = 2 p·g δ_ab − (p_a g_b + g_a p_b),
+        // two products per entry instead of four.
+        let mp = p * m;
+        let g = h + mp * 0.5;
+        let diag = 2.0 * p.dot(&g);
+        let shift = |a: usize, b: usize| -(p[a] * g[b] + g[a] * p[b]);
+        let own = |a: usize| diag - 2.0 * (p[a] * g[a]);
         SymInertia {
             m,
-            h: h + p * m,
+            h: h + mp,
             i: [
-                dot(&a0, 0) + diag + shift(0, 0),
+                dot(&a0, 0) + own(0),
                 dot(&a0, 1) + shift(0, 1),
-                dot(&a1, 1) + diag + shift(1, 1),
+                dot(&a1, 1) + own(1),
                 dot(&a0, 2) + shift(0, 2),
                 dot(&a1, 2) + shift(1, 2),
-                dot(&a2, 2) + diag + shift(2, 2),
+                dot(&a2, 2) + own(2),
             ],
         }
     }

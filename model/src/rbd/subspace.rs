@@ -29,7 +29,7 @@ fn cross_unit(x: &Vec3, k: usize, s: f64) -> Vec3 {
 impl Joint {
     /// A revolute joint about e_k: `Some(k)`.
     #[inline(always)]
-    fn revolute_unit(&self) -> Option<usize> {
+    pub(super) fn revolute_unit(&self) -> Option<usize> {
         match self.kind {
             JointKind::Revolute => self.unit_axis,
             JointKind::Prismatic => None,
