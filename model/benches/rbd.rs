@@ -3,18 +3,20 @@
 //! as URDF (`models/planar4-table-2.1.urdf`, `models/quanser4-qarm.urdf`) for the
 //! comparison with their closed forms (`cargo bench -p shared --bench models`).
 //!
-//! The group `planar4-closed-vs-rbd` times the planar4 closed form (model/src/model/
-//! planar4.rs, Table 2.1) and the generic path on the URDF of the same preset
-//! (`models/planar4-table-2.1.urdf`, written by `hilo model urdf`) side by side, on the
-//! same states, in one run: M, the regressor, forward dynamics.
+//! The groups `planar4-closed-vs-rbd` and `quanser4-closed-vs-rbd` time a seed robot's
+//! closed form (model/src/model/planar4.rs at Table 2.1, quanser4.rs at `qarm`) and the
+//! generic path on the URDF of the same preset (`models/planar4-table-2.1.urdf`,
+//! `models/quanser4-qarm.urdf`, written by `hilo model urdf`) side by side, on the same
+//! states, in one run: M, inverse dynamics, gravity, FK + Jacobian, the regressor,
+//! forward dynamics.
 //!
 //! `cargo bench -p hilo-model --bench rbd -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hilo_model::model::{Planar4, RobotModel, Vec4};
-use hilo_model::params::Planar4Params;
+use hilo_model::model::{Planar4, Quanser4, RobotModel, Vec4};
+use hilo_model::params::{Planar4Params, Quanser4Params};
 use hilo_model::rbd::{self, Data, Model};
 use hilo_model::urdf;
 
@@ -96,11 +98,15 @@ fn bench_robot(c: &mut Criterion, label: &str, model: &Model, with_regressor: bo
     g.finish();
 }
 
-/// Closed form and generic path on the same robot and states, alternating per function.
-fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
-    let closed = Planar4::new(Planar4Params::preset("table-2.1").expect("preset table-2.1"));
-    let model = load("planar4-table-2.1.urdf", "tip");
-    let mut data = Data::new(&model);
+/// Closed form and generic path on the same robot and states, alternating per function
+/// (group `{robot}-closed-vs-rbd`).
+fn bench_closed_vs_rbd<const TD: usize, const NP: usize>(
+    c: &mut Criterion,
+    group: &str,
+    closed: &impl RobotModel<TD, NP>,
+    model: &Model,
+) {
+    let mut data = Data::new(model);
     let st = states(4);
     let v4: Vec<[Vec4; 3]> = st
         .iter()
@@ -112,32 +118,64 @@ fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
             ]
         })
         .collect();
-    let mut g = c.benchmark_group("planar4-closed-vs-rbd");
+    let mut g = c.benchmark_group(group);
     let mut i = 0;
     let mut k = || {
         i = (i + 1) % 64;
         i
     };
+    // The closed forms' whole results are black-boxed: black-boxing one entry lets the
+    // optimiser drop the rest. The generic path writes `data` behind a call it cannot see
+    // through.
     g.bench_function("mass_matrix/closed", |b| {
         b.iter(|| black_box(closed.mass_matrix(black_box(&v4[k()][0]))))
     });
     g.bench_function("mass_matrix/rbd", |b| {
         b.iter(|| {
-            rbd::crba(&model, &mut data, black_box(&st[k()][0]));
+            rbd::crba(model, &mut data, black_box(&st[k()][0]));
             black_box(data.m[(0, 0)])
+        })
+    });
+    g.bench_function("inverse_dynamics/closed", |b| {
+        b.iter(|| {
+            let [q, v, a] = &v4[k()];
+            black_box(closed.inverse_dynamics(black_box(q), v, a))
+        })
+    });
+    g.bench_function("inverse_dynamics/rbd", |b| {
+        b.iter(|| {
+            let [q, v, a] = &st[k()];
+            black_box(rbd::rnea(model, &mut data, black_box(q), v, a)[0])
+        })
+    });
+    g.bench_function("gravity/closed", |b| {
+        b.iter(|| black_box(closed.gravity(black_box(&v4[k()][0]))))
+    });
+    g.bench_function("gravity/rbd", |b| {
+        b.iter(|| black_box(rbd::generalized_gravity(model, &mut data, black_box(&st[k()][0]))[0]))
+    });
+    g.bench_function("fk_jacobian/closed", |b| {
+        b.iter(|| {
+            let q = black_box(&v4[k()][0]);
+            black_box((closed.forward_kinematics(q), closed.jacobian(q)))
+        })
+    });
+    g.bench_function("fk_jacobian/rbd", |b| {
+        b.iter(|| {
+            rbd::tip_jacobian(model, &mut data, black_box(&st[k()][0]));
+            black_box(data.j[(0, 0)])
         })
     });
     g.bench_function("regressor/closed", |b| {
         b.iter(|| {
             let [q, v, a] = &v4[k()];
-            // The whole matrix: black-boxing one entry lets the optimiser drop the rest.
             black_box(closed.regressor(black_box(q), v, v, a))
         })
     });
     g.bench_function("regressor/rbd", |b| {
         b.iter(|| {
             let [q, v, a] = &st[k()];
-            rbd::regressor(&model, &mut data, black_box(q), v, v, a);
+            rbd::regressor(model, &mut data, black_box(q), v, v, a);
             black_box(data.y[(0, 0)])
         })
     });
@@ -150,7 +188,7 @@ fn bench_planar4_closed_vs_rbd(c: &mut Criterion) {
     g.bench_function("forward_dynamics/rbd", |b| {
         b.iter(|| {
             let [q, v, a] = &st[k()];
-            black_box(rbd::aba(&model, &mut data, black_box(q), v, a)[0])
+            black_box(rbd::aba(model, &mut data, black_box(q), v, a)[0])
         })
     });
     g.finish();
@@ -170,7 +208,12 @@ fn benches(c: &mut Criterion) {
         &load("quanser4-qarm.urdf", "payload"),
         true,
     );
-    bench_planar4_closed_vs_rbd(c);
+    let planar4 = Planar4::new(Planar4Params::preset("table-2.1").expect("preset table-2.1"));
+    let urdf = load("planar4-table-2.1.urdf", "tip");
+    bench_closed_vs_rbd(c, "planar4-closed-vs-rbd", &planar4, &urdf);
+    let quanser4 = Quanser4::new(Quanser4Params::preset("qarm").expect("preset qarm"));
+    let urdf = load("quanser4-qarm.urdf", "payload");
+    bench_closed_vs_rbd(c, "quanser4-closed-vs-rbd", &quanser4, &urdf);
 }
 
 criterion_group!(rbd_benches, benches);
