@@ -55,7 +55,7 @@ fn compare<const TD: usize, const NP: usize>(
     let st = states();
     let sl: Vec<[Vec<f64>; 3]> = st
         .iter()
-        .map(|s| s.clone().map(|x| x.as_slice().to_vec()))
+        .map(|s| s.map(|x| x.as_slice().to_vec()))
         .collect();
     let k = |i: usize| i % 64;
     let mut out = vec![];
