@@ -3,5 +3,8 @@
 //!
 //! - `endpoint`: the Zenoh session of one side (`--listen` or `--connect`, loopback
 //!   by default, no multicast scouting: a session reaches exactly the peer it names).
+//! - `feed`: the monitor feed over Zenoh (`feed publish`, the bridge; `feed mirror`,
+//!   its remote end).
 
 pub mod endpoint;
+pub mod feed;
