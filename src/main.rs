@@ -2,6 +2,7 @@
 //! as three OS processes (re-executing this binary as `hilo plant|controller|monitor`),
 //! supervises them, and writes the run summary. `cargo run --release` = `hilo run`.
 
+mod bridge;
 mod clean;
 mod hil_test;
 mod launcher;
@@ -45,6 +46,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// A running session's tunable parameters: `hilo param list|set --session S [kp=120 …]`.
     Param(param_cmd::ParamArgs),
+    /// Carry a session to other machines: `hilo bridge zenoh --session S [--listen E]`
+    /// publishes its monitor feed for `hilo monitor --zenoh tcp/HOST:7447`.
+    Bridge(bridge::BridgeArgs),
     /// Robot model tools: `hilo model urdf --robot planar4|quanser4 --params P [--out F]`.
     Model(model_cmd::ModelArgs),
     /// One side of a `hilo bench` baseline (started by `hilo bench`).
@@ -103,6 +107,7 @@ fn main() {
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::Model(a)) => model_cmd::run(&a),
         Some(Command::Param(a)) => param_cmd::run(&a),
+        Some(Command::Bridge(a)) => bridge::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::Resim(a)) => replay::resim::run(&a),
         Some(Command::BenchPeer(a)) => bench::baselines::peer_main(&a),

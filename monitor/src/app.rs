@@ -52,6 +52,11 @@ pub struct MonitorArgs {
     /// (decimated to 50 Hz), latency percentiles, estimates and the arm in 3-D.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
     pub foxglove: Option<String>,
+    /// Watch a loop on another machine through its bridge (`hilo bridge zenoh` there):
+    /// `tcp/HOST:PORT`. Everything else works as for a local session (--session is
+    /// then not used: a private local session carries the bridge's feed).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub zenoh: Option<String>,
     /// Create this file once subscribed (used by `hilo run`).
     #[arg(long, value_name = "PATH", hide = true)]
     pub ready_file: Option<PathBuf>,
@@ -93,6 +98,22 @@ impl MonitorArgs {
 }
 
 pub fn run(args: &MonitorArgs) -> Result<()> {
+    let Some(endpoint) = &args.zenoh else {
+        return run_session(args);
+    };
+    crate::remote::check_endpoint(endpoint)?;
+    signals::install();
+    // Dropped after the monitor below has left its session: the mirror stops, and the
+    // private session's files go.
+    let mirror = crate::remote::Mirror::start(endpoint)?;
+    let mut local = args.clone();
+    local.common.session = mirror.session.clone();
+    local.zenoh = None;
+    run_session(&local)
+}
+
+/// The monitor proper, on a session of this machine.
+fn run_session(args: &MonitorArgs) -> Result<()> {
     let common = &args.common;
     let cpu = shared::cpu::CpuMeter::start();
     // The scenario validates the options the launcher forwards and describes the run

@@ -21,6 +21,8 @@ pub enum FeedError {
     },
     #[error("the bridge at {endpoint} did not answer within {secs} s (is `hilo bridge zenoh` running there?)")]
     NoBridge { endpoint: String, secs: u64 },
+    #[error("the bridge at {endpoint} is gone (killed, or the link broke)")]
+    BridgeGone { endpoint: String },
 }
 
 impl FeedError {

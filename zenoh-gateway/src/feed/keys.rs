@@ -11,6 +11,9 @@ pub const STATS: &str = "stats";
 pub const LATCHED: &str = "latched";
 pub const PLANT_INFO: &str = "plant_info";
 pub const ESTIMATE: &str = "estimate";
+/// A bridge's liveliness token: a mirror learns from its deletion that the bridge
+/// died or the link broke.
+pub const ALIVE: &str = "alive";
 /// Answered by a bridge as soon as it serves: a mirror knows its route is up.
 pub const HELLO: &str = "hello";
 

@@ -151,8 +151,21 @@ fn query_latched(z: &zenoh::Session, local: &mut Local) -> Result<(), FeedError>
     Ok(())
 }
 
+/// True when the bridge's liveliness token went away (bridge killed, link broken):
+/// the mirror then ends, and its monitor sees the plant's stand-in gone.
+fn bridge_gone(sub: &Sub) -> bool {
+    let mut gone = false;
+    while let Ok(Some(s)) = sub.try_recv() {
+        gone = s.kind() == zenoh::sample::SampleKind::Delete;
+    }
+    gone
+}
+
 pub fn run(args: &MirrorArgs) -> Result<(), FeedError> {
     shared::signals::install();
+    for e in &args.connect {
+        endpoint::check_endpoint(e)?;
+    }
     if let Some(p) = args.parent {
         if !process::die_with_parent(p) {
             return Ok(());
@@ -166,6 +179,12 @@ pub fn run(args: &MirrorArgs) -> Result<(), FeedError> {
     let feed = subscribe(&z, keys::key("*", keys::MONITOR))?;
     let stats = subscribe(&z, keys::key("*", keys::STATS))?;
     let latched = subscribe(&z, keys::latched("*", "*"))?;
+    let alive_key = keys::key("*", keys::ALIVE);
+    let bridge = z
+        .liveliness()
+        .declare_subscriber(alive_key.clone())
+        .wait()
+        .map_err(|e| FeedError::declare("liveliness subscriber", &alive_key, e))?;
     wait_for_bridge(&z, args)?;
     query_latched(&z, &mut local)?;
     local.refresh();
@@ -180,6 +199,11 @@ pub fn run(args: &MirrorArgs) -> Result<(), FeedError> {
             while let Ok(Some(s)) = sub.try_recv() {
                 local.put(s.key_expr().as_str(), &s.payload().to_bytes());
             }
+        }
+        if bridge_gone(&bridge) {
+            return Err(FeedError::BridgeGone {
+                endpoint: args.connect.join(", "),
+            });
         }
         if last_refresh.elapsed() >= Duration::from_millis(10) {
             last_refresh = Instant::now();

@@ -128,6 +128,9 @@ fn serve_queries(
 
 pub fn run(args: &PublishArgs) -> Result<(), FeedError> {
     shared::signals::install();
+    for e in &args.listen {
+        endpoint::check_endpoint(e)?;
+    }
     // Before Zenoh starts its threads, so they all inherit it.
     if let Err(e) = shared::realtime::set_nice(args.nice) {
         eprintln!("hilo-zenoh: warning: {e}");
@@ -143,6 +146,12 @@ pub fn run(args: &PublishArgs) -> Result<(), FeedError> {
     };
     let latched = Latched::default();
     let _queryables = serve_queries(&z, name, &latched)?;
+    let alive = keys::key(name, keys::ALIVE);
+    let _token = z
+        .liveliness()
+        .declare_token(alive.clone())
+        .wait()
+        .map_err(|e| FeedError::declare("liveliness token", &alive, e))?;
     process::ready(args.ready_file.as_deref())?;
     eprintln!(
         "hilo-zenoh: publishing session `{name}`'s monitor feed on {}",
