@@ -14,9 +14,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 rounds=${1:-3}
 dur=${2:-5}
-export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-/work/target-rel-zfeed}
-cargo build --release -q -p hilo -p hilo-zenoh
-hilo=$CARGO_TARGET_DIR/release/hilo
+# AB_BIN_DIR: use the hilo and hilo-zenoh already there instead (a check of this script
+# with a debug build; its numbers are not the loop's).
+if [ -n "${AB_BIN_DIR:-}" ]; then
+  hilo=$AB_BIN_DIR/hilo
+else
+  export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-/work/target-rel-zfeed}
+  cargo build --release -q -p hilo -p hilo-zenoh
+  hilo=$CARGO_TARGET_DIR/release/hilo
+fi
 [ -d tests/foxglove/node_modules ] || (cd tests/foxglove && npm ci --silent)
 out=$(mktemp -d)
 pids=()
