@@ -209,16 +209,26 @@ fn a_remote_monitor_records_a_lockstep_run_as_a_local_one_does() {
     );
     assert!(!l.contains_key("/gap"), "the local monitor lost samples");
     assert_eq!(l["/state"].len(), 2001, "2000 cycles and the final state");
-    for topic in ["/state", "/torque", "/telemetry", "/plant_info"] {
+    for topic in ["/state", "/torque", "/plant_info"] {
         assert_eq!(l.get(topic), r.get(topic), "{topic} differs");
     }
-    // Stats are sent once a second: the remote monitor may leave before the last one
-    // crosses, never with another one.
-    let (ls, rs) = (&l["/stats"], &r["/stats"]);
-    assert!(
-        !rs.is_empty() && ls.starts_with(rs),
-        "/stats: {rs:?} vs {ls:?}"
+    // A telemetry sample's log time is its torque's when the monitor has that torque
+    // at hand, else its own receipt time: compare the messages.
+    let body = |m: &[(u64, String)]| m.iter().map(|(_, j)| j.clone()).collect::<Vec<_>>();
+    assert_eq!(l["/telemetry"].len(), 2000);
+    assert_eq!(
+        body(&l["/telemetry"]),
+        body(&r["/telemetry"]),
+        "/telemetry differs"
     );
+    // Stats (sent every few seconds): the remote monitor may leave before the last one
+    // crosses, never with another one.
+    let none = Vec::new();
+    let (ls, rs) = (
+        l.get("/stats").unwrap_or(&none),
+        r.get("/stats").unwrap_or(&none),
+    );
+    assert!(ls.starts_with(rs), "/stats: {rs:?} vs {ls:?}");
     assert_eq!(r.get("/gap"), None);
     wait_until("the mirror's session gone", Duration::from_secs(5), || {
         mirror_sessions(p.0[remote].id()).is_empty()
@@ -234,13 +244,19 @@ fn mirror_sessions(pid: u32) -> Vec<String> {
 fn a_late_remote_monitor_still_gets_the_plant_description() {
     let t = Setup::new("zlate");
     let mut p = Procs::default();
-    let plant = t.run_loop(&mut p, &["--duration", "4"]);
+    let plant = t.run_loop(
+        &mut p,
+        &["--lockstep", "--wait", "event", "--duration", "600"],
+    );
     // The bridge joins the running session (its plant_info has history 1), the remote
     // monitor a while later: it can only have the description from the bridge's query.
     std::thread::sleep(Duration::from_millis(1000));
     let bridge = t.bridge(&mut p);
     std::thread::sleep(Duration::from_millis(800));
     let remote = t.remote_monitor(&mut p, "late");
+    std::thread::sleep(Duration::from_millis(500));
+    // End the run (the plant sends its final state, which ends the monitor).
+    unsafe { libc::kill(p.0[plant].id() as i32, libc::SIGINT) };
     let (st, err) = p.wait(plant, Duration::from_secs(60));
     assert!(st.success(), "plant: {err}");
     let (st, err) = p.wait(remote, Duration::from_secs(30));
