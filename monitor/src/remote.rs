@@ -103,7 +103,7 @@ impl Mirror {
 
 impl Drop for Mirror {
     fn drop(&mut self) {
-        stop(&mut self.child, Duration::from_secs(2));
+        stop(&mut self.child, Duration::from_secs(5));
         let _ = std::fs::remove_file(&self.ready);
         shared::leftovers::remove_if_unused(&self.session);
     }

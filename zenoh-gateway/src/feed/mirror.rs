@@ -189,18 +189,40 @@ pub fn run(args: &MirrorArgs) -> Result<(), FeedError> {
     query_latched(&z, &mut local)?;
     local.refresh();
     process::ready(args.ready_file.as_deref())?;
+    let subs = Subs {
+        feed,
+        stats,
+        latched,
+        bridge,
+    };
+    let r = pump(&subs, &mut local, args);
+    // The local session first: closing Zenoh may take a while, and a parent that runs
+    // out of patience kills us before iceoryx2 has removed our services.
+    drop(local);
+    r
+}
+
+struct Subs {
+    feed: Sub,
+    stats: Sub,
+    latched: Sub,
+    bridge: Sub,
+}
+
+/// Re-publish until a signal, the parent's death or the bridge's.
+fn pump(s: &Subs, local: &mut Local, args: &MirrorArgs) -> Result<(), FeedError> {
     let mut last_refresh = Instant::now();
     while !shared::signals::stop_requested() && args.parent.is_none_or(process::parent_alive) {
         // Block on the busiest stream (an event wait, no spinning), then take the rest.
-        if let Ok(Some(s)) = feed.recv_timeout(Duration::from_millis(10)) {
-            local.put(s.key_expr().as_str(), &s.payload().to_bytes());
+        if let Ok(Some(m)) = s.feed.recv_timeout(Duration::from_millis(10)) {
+            local.put(m.key_expr().as_str(), &m.payload().to_bytes());
         }
-        for sub in [&feed, &stats, &latched] {
-            while let Ok(Some(s)) = sub.try_recv() {
-                local.put(s.key_expr().as_str(), &s.payload().to_bytes());
+        for sub in [&s.feed, &s.stats, &s.latched] {
+            while let Ok(Some(m)) = sub.try_recv() {
+                local.put(m.key_expr().as_str(), &m.payload().to_bytes());
             }
         }
-        if bridge_gone(&bridge) {
+        if bridge_gone(&s.bridge) {
             return Err(FeedError::BridgeGone {
                 endpoint: args.connect.join(", "),
             });

@@ -161,6 +161,8 @@ pub fn run(args: &PublishArgs) -> Result<(), FeedError> {
         forward(&ports, &outs, &latched);
         std::thread::sleep(POLL);
     }
+    // Leave the session before Zenoh closes (which may take a while).
+    drop(ports);
     Ok(())
 }
 
