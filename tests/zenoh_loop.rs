@@ -300,7 +300,8 @@ fn a_second_controller_on_the_network_is_refused_and_the_plant_says_so() {
     let report = dir.join("plant.json");
     let r = format!("--report={}", report.display());
     let link = sp.clone();
-    // Lockstep: both controllers answer every state; the plant takes one answer a cycle.
+    // Lockstep: both controllers answer every state; the plant takes torques only from
+    // the one whose handshake answer came first.
     let mut plant = Watched::start(hilo_cmd(&[
         "plant",
         "--session",
@@ -350,8 +351,8 @@ fn a_second_controller_on_the_network_is_refused_and_the_plant_says_so() {
         "one answer taken per cycle: {v}"
     );
     assert!(
-        v["duplicate_torques"].as_u64() > Some(0),
-        "the other's were refused: {v}"
+        v["unbound_torques"].as_u64() > Some(0),
+        "the other controller's torques were refused: {v}"
     );
     assert_eq!(v["rejected_torques"], 0, "{v}");
 }

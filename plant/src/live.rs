@@ -144,6 +144,7 @@ struct Counters {
     /// Late answers and answers of another plant run.
     stale: u64,
     duplicate: u64,
+    unbound: u64,
     /// Identical re-answers to a re-sent state (benign).
     repeats: u64,
     stalls: u64,
@@ -522,19 +523,24 @@ impl<'a, P: Physics> Plant<'a, P> {
             Verdict::Duplicate => {
                 self.c.duplicate += 1;
                 self.tap_torque(t);
+            }
+            Verdict::Unbound => {
+                self.c.unbound += 1;
+                self.tap_torque(t);
                 self.note_other_controller(t);
             }
         }
     }
 
     /// A second controller answering too (a stray process in the session, or one
-    /// more gateway on the network): say so once; only one answer per cycle is taken.
+    /// more gateway on the network): say so once; the run takes torques only from the
+    /// controller it shook hands with (until that one falls silent).
     fn note_other_controller(&mut self, t: &TorqueMsg) {
         if self.other_controller_logged || t.controller_id == self.controller_id {
             return;
         }
         eprintln!(
-            "plant: a second controller (id {}) answers beside controller {}; its duplicate answers are refused (duplicate_torques)",
+            "plant: a second controller (id {}) answers beside controller {}, the one this run shook hands with; its torques are refused (unbound_torques)",
             t.controller_id, self.controller_id
         );
         self.other_controller_logged = true;
@@ -724,6 +730,7 @@ impl<'a, P: Physics> Plant<'a, P> {
             rejected_torques: c.rejected,
             stale_torques: c.stale,
             duplicate_torques: c.duplicate,
+            unbound_torques: c.unbound,
             repeated_torques: c.repeats,
             position_limited_cycles: self.model.limit_cycles().position,
             velocity_limited_cycles: self.model.limit_cycles().velocity,

@@ -22,6 +22,10 @@ pub struct PlantReport {
     pub stale_torques: u64,
     /// Torques for the current seq that arrived after one was already taken.
     pub duplicate_torques: u64,
+    /// Torques from another controller than the one the run shook hands with
+    /// (refused while that one answers).
+    #[serde(default)]
+    pub unbound_torques: u64,
     /// Identical re-answers to a state the plant re-sent while waiting (benign).
     #[serde(default)]
     pub repeated_torques: u64,

@@ -4,6 +4,9 @@
 //! - `endpoint`: the Zenoh session of one side (`--listen` or `--connect`, loopback
 //!   by default, no multicast scouting: a session reaches exactly the peer it names).
 //! - `gateway`: `hilo-zenoh loop`, one side of a loop across machines.
+//! - `feed`: the monitor feed over Zenoh (`feed publish`, the bridge; `feed mirror`,
+//!   its remote end).
 
 pub mod endpoint;
+pub mod feed;
 pub mod gateway;

@@ -6,7 +6,8 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(
     name = "hilo-zenoh",
-    about = "hilo over Zenoh: the loop across machines, the monitor feed"
+    version,
+    about = "hilo over Zenoh: the loop (`loop`) and the monitor feed (`feed`) between machines"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -17,7 +18,9 @@ struct Cli {
 enum Command {
     /// The loop's gateway beside a plant or a controller (started by `--transport zenoh`).
     Loop(hilo_zenoh::gateway::LoopArgs),
-    // The monitor-feed bridge (`Feed`, src/feed/) goes here.
+    /// The monitor feed: `feed publish` beside the loop, `feed mirror` beside a remote monitor.
+    #[command(subcommand)]
+    Feed(hilo_zenoh::feed::FeedCmd),
 }
 
 fn main() {
@@ -28,6 +31,13 @@ fn main() {
             Err(e) => {
                 eprintln!("hilo-zenoh loop: {e}");
                 e.exit_code()
+            }
+        },
+        Command::Feed(f) => match hilo_zenoh::feed::run(f) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("hilo-zenoh feed: {e}");
+                1
             }
         },
     };

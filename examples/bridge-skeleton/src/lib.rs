@@ -185,7 +185,7 @@ fn exchange(
                 Verdict::Accept => return Ok(Some(*sample)),
                 Verdict::Repeat | Verdict::HandshakeExtra => report.repeats += 1,
                 Verdict::Stale | Verdict::Foreign => report.stale += 1,
-                Verdict::Duplicate => report.duplicate += 1,
+                Verdict::Duplicate | Verdict::Unbound => report.duplicate += 1,
             }
         }
         let now = now_ns();

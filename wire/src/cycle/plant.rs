@@ -19,6 +19,10 @@ pub enum Verdict {
     Foreign,
     /// A second, different answer to this cycle, or one to a cycle not yet published.
     Duplicate,
+    /// A torque from another controller than the one the run is bound to (the one it
+    /// shook hands with): refused whatever it answers, until that controller falls
+    /// silent and another may take over.
+    Unbound,
 }
 
 /// Changes in whether a controller answers (iceoryx2 does not report peer death;
@@ -64,6 +68,9 @@ pub struct PlantCycle {
     accepted: Option<TorqueMsg>,
     silent: bool,
     last_answer_ns: u64,
+    /// The controller whose answer was accepted last: only its torques count while it
+    /// answers. Released when it falls silent, so a restarted controller can take over.
+    bound: Option<u64>,
 }
 
 impl PlantCycle {
@@ -78,6 +85,7 @@ impl PlantCycle {
             accepted: None,
             silent: false,
             last_answer_ns: now,
+            bound: None,
         }
     }
 
@@ -120,10 +128,20 @@ impl PlantCycle {
         !self.answered && due == u64::MAX && now.saturating_sub(last_send_ns) > after
     }
 
-    /// Classify a received torque; an `Accept` answers the open cycle.
+    /// The controller the run takes torques from (none before the handshake or after
+    /// its silence).
+    pub fn bound_controller(&self) -> Option<u64> {
+        self.bound
+    }
+
+    /// Classify a received torque; an `Accept` answers the open cycle and binds the run
+    /// to its controller.
     pub fn classify(&mut self, t: &TorqueMsg) -> Verdict {
         if t.run_id != self.run_id {
             return Verdict::Foreign;
+        }
+        if self.bound.is_some_and(|b| b != t.controller_id) {
+            return Verdict::Unbound;
         }
         if self.accepted.is_some_and(|a| a.same_answer(t)) {
             return Verdict::Repeat;
@@ -140,6 +158,7 @@ impl PlantCycle {
         }
         self.answered = true;
         self.accepted = Some(*t);
+        self.bound = Some(t.controller_id);
         Verdict::Accept
     }
 
@@ -151,6 +170,7 @@ impl PlantCycle {
             std::mem::replace(&mut self.silent, false).then_some(Liveness::Back)
         } else if !self.silent && now.saturating_sub(self.last_answer_ns) > self.timing.silent_ns {
             self.silent = true;
+            self.bound = None;
             Some(Liveness::Silent)
         } else {
             None
@@ -222,7 +242,7 @@ mod tests {
         // A different second answer to the same cycle.
         assert_eq!(c.classify(&torque(0, RUN, 1, 2.0)), Verdict::Duplicate);
         // Another controller answering the same cycle.
-        assert_eq!(c.classify(&torque(0, RUN, 2, 1.0)), Verdict::Duplicate);
+        assert_eq!(c.classify(&torque(0, RUN, 2, 1.0)), Verdict::Unbound);
     }
 
     #[test]
@@ -241,7 +261,7 @@ mod tests {
         let mut c = lockstep();
         c.classify(&torque(0, RUN, 1, 1.0));
         c.finish(0);
-        assert_eq!(c.classify(&torque(0, RUN, 2, 5.0)), Verdict::HandshakeExtra);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 5.0)), Verdict::HandshakeExtra);
         c.classify(&torque(1, RUN, 1, 1.0));
         c.finish(0);
         c.classify(&torque(2, RUN, 1, 1.0));
@@ -291,5 +311,30 @@ mod tests {
         assert_eq!(c.finish(300 + t.silent_ns), Some(Liveness::Back));
         assert_eq!(c.classify(&torque(c.seq(), RUN, 2, 3.0)), Verdict::Accept);
         assert_eq!(c.finish(301 + t.silent_ns), None);
+    }
+
+    #[test]
+    fn only_the_controller_that_shook_hands_is_taken_until_it_falls_silent() {
+        let t = PlantTiming::default();
+        let mut c = PlantCycle::new(RUN, false, t, 0);
+        assert_eq!(c.bound_controller(), None);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0)), Verdict::Accept);
+        assert_eq!(c.bound_controller(), Some(1));
+        c.finish(10);
+        // Another controller answers first: refused, and the open cycle stays open for
+        // the bound one.
+        assert_eq!(c.classify(&torque(1, RUN, 2, 9.0)), Verdict::Unbound);
+        assert!(!c.answered());
+        assert_eq!(c.classify(&torque(1, RUN, 1, 1.0)), Verdict::Accept);
+        c.finish(20);
+        // The bound controller falls silent: the run is released, and the other one
+        // (a restart) takes over and is bound in its turn.
+        assert_eq!(c.classify(&torque(2, RUN, 2, 9.0)), Verdict::Unbound);
+        assert_eq!(c.finish(21 + t.silent_ns), Some(Liveness::Silent));
+        assert_eq!(c.bound_controller(), None);
+        assert_eq!(c.classify(&torque(c.seq(), RUN, 2, 3.0)), Verdict::Accept);
+        assert_eq!(c.bound_controller(), Some(2));
+        c.finish(22 + t.silent_ns);
+        assert_eq!(c.classify(&torque(c.seq(), RUN, 1, 3.0)), Verdict::Unbound);
     }
 }
