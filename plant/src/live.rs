@@ -509,7 +509,7 @@ impl<'a, P: Physics> Plant<'a, P> {
 
     /// Count a received torque by its verdict; the accepted one is measured.
     fn take(&mut self, t: &TorqueMsg, a: u64) {
-        match self.cycle.classify(t) {
+        match self.cycle.classify(t, a) {
             Verdict::Accept => {
                 self.controller_id = t.controller_id;
                 self.measure(t, a)

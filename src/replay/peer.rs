@@ -286,7 +286,7 @@ fn feed_cycles(ports: &Ports, peer: &Peer, input: &Input) -> Result<FedRun, Repl
             while let Ok(Some(sample)) = ports.torque.receive() {
                 let t = *sample;
                 drop(sample);
-                if cycle.classify(&t) == Verdict::Accept {
+                if cycle.classify(&t, hilo_wire::now_ns()) == Verdict::Accept {
                     break;
                 }
             }

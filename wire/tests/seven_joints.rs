@@ -86,7 +86,7 @@ fn seven_joint_states_out_seven_torques_back() {
         let answer: TorqueMsg = loop {
             assert!(Instant::now() < deadline, "no answer to cycle {}", s.seq);
             if let Some(t) = ts.receive().unwrap() {
-                if cycle.classify(&t) == Verdict::Accept {
+                if cycle.classify(&t, hilo_wire::now_ns()) == Verdict::Accept {
                     break *t;
                 }
                 continue;

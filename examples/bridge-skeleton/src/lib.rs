@@ -181,7 +181,7 @@ fn exchange(
                 source,
             })?
         {
-            match cycle.classify(&sample) {
+            match cycle.classify(&sample, hilo_wire::now_ns()) {
                 Verdict::Accept => return Ok(Some(*sample)),
                 Verdict::Repeat | Verdict::HandshakeExtra => report.repeats += 1,
                 Verdict::Stale | Verdict::Foreign => report.stale += 1,

@@ -44,6 +44,9 @@ pub struct PlantTiming {
     pub resend_lockstep_ns: u64,
     /// No answer for this long means the controller is gone.
     pub silent_ns: u64,
+    /// No answer from the bound controller for this long releases the run to another
+    /// (a restarted controller takes over after this, not after `silent_ns`).
+    pub release_ns: u64,
 }
 
 impl Default for PlantTiming {
@@ -52,6 +55,7 @@ impl Default for PlantTiming {
             resend_handshake_ns: 20_000_000,
             resend_lockstep_ns: 200_000_000,
             silent_ns: 1_000_000_000,
+            release_ns: 50_000_000,
         }
     }
 }
@@ -134,14 +138,18 @@ impl PlantCycle {
         self.bound
     }
 
-    /// Classify a received torque; an `Accept` answers the open cycle and binds the run
-    /// to its controller.
-    pub fn classify(&mut self, t: &TorqueMsg) -> Verdict {
+    /// Classify a torque received at `now`; an `Accept` answers the open cycle and binds
+    /// the run to its controller. Another controller is refused while the bound one has
+    /// answered within `release_ns`.
+    pub fn classify(&mut self, t: &TorqueMsg, now: u64) -> Verdict {
         if t.run_id != self.run_id {
             return Verdict::Foreign;
         }
         if self.bound.is_some_and(|b| b != t.controller_id) {
-            return Verdict::Unbound;
+            if now.saturating_sub(self.last_answer_ns) <= self.timing.release_ns {
+                return Verdict::Unbound;
+            }
+            self.bound = None;
         }
         if self.accepted.is_some_and(|a| a.same_answer(t)) {
             return Verdict::Repeat;
@@ -213,7 +221,7 @@ mod tests {
     #[test]
     fn paced_cycles_have_a_deadline_and_no_resend() {
         let mut c = PlantCycle::new(RUN, false, PlantTiming::default(), 0);
-        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0)), Verdict::Accept);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0), 0), Verdict::Accept);
         c.finish(10);
         let due = c.due(1_000, 500);
         assert_eq!(due, 1_500);
@@ -223,7 +231,7 @@ mod tests {
     #[test]
     fn lockstep_resends_only_after_a_long_silence() {
         let mut c = lockstep();
-        c.classify(&torque(0, RUN, 1, 1.0));
+        c.classify(&torque(0, RUN, 1, 1.0), 0);
         c.finish(0);
         let due = c.due(0, 500);
         assert_eq!(due, u64::MAX);
@@ -235,58 +243,61 @@ mod tests {
     fn the_first_matching_torque_is_accepted_once() {
         let mut c = lockstep();
         assert!(c.answer().is_none());
-        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0)), Verdict::Accept);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0), 0), Verdict::Accept);
         assert!(c.answered());
         assert_eq!(c.answer().map(|t| t.tau[0]), Some(1.0));
         assert!(!c.should_resend(u64::MAX, u64::MAX / 2, 0), "answered");
         // A different second answer to the same cycle.
-        assert_eq!(c.classify(&torque(0, RUN, 1, 2.0)), Verdict::Duplicate);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 2.0), 0), Verdict::Duplicate);
         // Another controller answering the same cycle.
-        assert_eq!(c.classify(&torque(0, RUN, 2, 1.0)), Verdict::Unbound);
+        assert_eq!(c.classify(&torque(0, RUN, 2, 1.0), 0), Verdict::Unbound);
     }
 
     #[test]
     fn an_identical_reanswer_is_a_benign_repeat() {
         let mut c = lockstep();
-        c.classify(&torque(0, RUN, 1, 1.0));
-        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0)), Verdict::Repeat);
+        c.classify(&torque(0, RUN, 1, 1.0), 0);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0), 0), Verdict::Repeat);
         c.finish(0);
         // Still recognised in the next cycle (the re-answer arrives late).
-        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0)), Verdict::Repeat);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0), 0), Verdict::Repeat);
         assert!(!c.answered(), "a repeat answers nothing");
     }
 
     #[test]
     fn late_handshake_answers_are_expected_later_ones_stale() {
         let mut c = lockstep();
-        c.classify(&torque(0, RUN, 1, 1.0));
+        c.classify(&torque(0, RUN, 1, 1.0), 0);
         c.finish(0);
-        assert_eq!(c.classify(&torque(0, RUN, 1, 5.0)), Verdict::HandshakeExtra);
-        c.classify(&torque(1, RUN, 1, 1.0));
+        assert_eq!(
+            c.classify(&torque(0, RUN, 1, 5.0), 0),
+            Verdict::HandshakeExtra
+        );
+        c.classify(&torque(1, RUN, 1, 1.0), 0);
         c.finish(0);
-        c.classify(&torque(2, RUN, 1, 1.0));
+        c.classify(&torque(2, RUN, 1, 1.0), 0);
         c.finish(0);
-        assert_eq!(c.classify(&torque(1, RUN, 1, 9.0)), Verdict::Stale);
+        assert_eq!(c.classify(&torque(1, RUN, 1, 9.0), 0), Verdict::Stale);
     }
 
     #[test]
     fn torques_of_another_run_are_foreign() {
         let mut c = lockstep();
-        assert_eq!(c.classify(&torque(0, RUN + 1, 1, 1.0)), Verdict::Foreign);
+        assert_eq!(c.classify(&torque(0, RUN + 1, 1, 1.0), 0), Verdict::Foreign);
         assert!(!c.answered());
     }
 
     #[test]
     fn an_answer_ahead_of_the_open_cycle_is_a_duplicate() {
         let mut c = lockstep();
-        assert_eq!(c.classify(&torque(3, RUN, 1, 1.0)), Verdict::Duplicate);
+        assert_eq!(c.classify(&torque(3, RUN, 1, 1.0), 0), Verdict::Duplicate);
         assert!(!c.answered());
     }
 
     #[test]
     fn a_missed_deadline_hands_over_and_the_next_cycle_opens() {
         let mut c = PlantCycle::new(RUN, false, PlantTiming::default(), 0);
-        c.classify(&torque(0, RUN, 1, 1.0));
+        c.classify(&torque(0, RUN, 1, 1.0), 0);
         assert_eq!(c.finish(0), None);
         assert_eq!(c.seq(), 1);
         // Deadline passed, nothing answered cycle 1: the caller hands it to the fallback.
@@ -294,22 +305,28 @@ mod tests {
         assert_eq!(c.finish(10), None);
         assert_eq!(c.seq(), 2);
         // The late answer to cycle 1 is stale now.
-        assert_eq!(c.classify(&torque(1, RUN, 1, 1.0)), Verdict::Stale);
+        assert_eq!(c.classify(&torque(1, RUN, 1, 1.0), 0), Verdict::Stale);
     }
 
     #[test]
     fn silence_and_return_are_reported_once() {
         let t = PlantTiming::default();
         let mut c = PlantCycle::new(RUN, false, t, 0);
-        c.classify(&torque(0, RUN, 1, 1.0));
+        c.classify(&torque(0, RUN, 1, 1.0), 0);
         c.finish(100);
         assert_eq!(c.finish(100 + t.silent_ns), None, "not yet");
         assert_eq!(c.finish(101 + t.silent_ns), Some(Liveness::Silent));
         assert_eq!(c.finish(200 + t.silent_ns), None, "said once");
         // A restarted controller answers the open cycle.
-        assert_eq!(c.classify(&torque(c.seq(), RUN, 2, 3.0)), Verdict::Accept);
+        assert_eq!(
+            c.classify(&torque(c.seq(), RUN, 2, 3.0), 0),
+            Verdict::Accept
+        );
         assert_eq!(c.finish(300 + t.silent_ns), Some(Liveness::Back));
-        assert_eq!(c.classify(&torque(c.seq(), RUN, 2, 3.0)), Verdict::Accept);
+        assert_eq!(
+            c.classify(&torque(c.seq(), RUN, 2, 3.0), 0),
+            Verdict::Accept
+        );
         assert_eq!(c.finish(301 + t.silent_ns), None);
     }
 
@@ -318,23 +335,47 @@ mod tests {
         let t = PlantTiming::default();
         let mut c = PlantCycle::new(RUN, false, t, 0);
         assert_eq!(c.bound_controller(), None);
-        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0)), Verdict::Accept);
+        assert_eq!(c.classify(&torque(0, RUN, 1, 1.0), 0), Verdict::Accept);
         assert_eq!(c.bound_controller(), Some(1));
         c.finish(10);
         // Another controller answers first: refused, and the open cycle stays open for
         // the bound one.
-        assert_eq!(c.classify(&torque(1, RUN, 2, 9.0)), Verdict::Unbound);
+        assert_eq!(c.classify(&torque(1, RUN, 2, 9.0), 0), Verdict::Unbound);
         assert!(!c.answered());
-        assert_eq!(c.classify(&torque(1, RUN, 1, 1.0)), Verdict::Accept);
+        assert_eq!(c.classify(&torque(1, RUN, 1, 1.0), 0), Verdict::Accept);
         c.finish(20);
         // The bound controller falls silent: the run is released, and the other one
         // (a restart) takes over and is bound in its turn.
-        assert_eq!(c.classify(&torque(2, RUN, 2, 9.0)), Verdict::Unbound);
+        assert_eq!(c.classify(&torque(2, RUN, 2, 9.0), 0), Verdict::Unbound);
         assert_eq!(c.finish(21 + t.silent_ns), Some(Liveness::Silent));
         assert_eq!(c.bound_controller(), None);
-        assert_eq!(c.classify(&torque(c.seq(), RUN, 2, 3.0)), Verdict::Accept);
+        assert_eq!(
+            c.classify(&torque(c.seq(), RUN, 2, 3.0), 0),
+            Verdict::Accept
+        );
         assert_eq!(c.bound_controller(), Some(2));
         c.finish(22 + t.silent_ns);
-        assert_eq!(c.classify(&torque(c.seq(), RUN, 1, 3.0)), Verdict::Unbound);
+        assert_eq!(
+            c.classify(&torque(c.seq(), RUN, 1, 3.0), 0),
+            Verdict::Unbound
+        );
+    }
+
+    #[test]
+    fn a_bound_controller_unheard_for_the_release_time_lets_another_take_over() {
+        let t = PlantTiming::default();
+        let mut c = lockstep();
+        c.classify(&torque(0, RUN, 1, 1.0), 0);
+        c.finish(1_000);
+        // Lockstep: no deadline closes the cycle, so the release is judged on receipt.
+        assert_eq!(
+            c.classify(&torque(1, RUN, 2, 2.0), 1_000 + t.release_ns),
+            Verdict::Unbound
+        );
+        assert_eq!(
+            c.classify(&torque(1, RUN, 2, 2.0), 1_001 + t.release_ns),
+            Verdict::Accept
+        );
+        assert_eq!(c.bound_controller(), Some(2));
     }
 }
