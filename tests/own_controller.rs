@@ -14,7 +14,14 @@ use std::time::Duration;
 /// the suite's own run (a `cargo build -p` here resolved the dependencies' features for
 /// one package and rebuilt them: two minutes of CI). Under a release `hilo`, a release
 /// build of the example.
-fn own_controller() -> PathBuf {
+///
+/// It also takes [`ONE_AT_A_TIME`] for the caller: the three loops of this file run one
+/// after another, since the paced one (1 kHz, 500 µs deadline) cannot keep its deadlines
+/// on a 2-core machine beside two lockstep loops and would never leave fallback.
+fn own_controller() -> (PathBuf, std::sync::MutexGuard<'static, ()>) {
+    let guard = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let bin = PathBuf::from(hilo()).with_file_name("own-controller");
     let release = PathBuf::from(hilo()).parent().unwrap().ends_with("release");
     let mut cmd = std::process::Command::new(env!("CARGO"));
@@ -29,8 +36,10 @@ fn own_controller() -> PathBuf {
         "cannot build own-controller: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    bin
+    (bin, guard)
 }
+
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// The committed scenario with `command` pointing at `bin` (and `extra` flags).
 fn scenario_with(bin: &std::path::Path, extra: &str, tag: &str) -> PathBuf {
@@ -45,7 +54,7 @@ fn scenario_with(bin: &std::path::Path, extra: &str, tag: &str) -> PathBuf {
 
 #[test]
 fn own_controller_passes_its_expect_in_lockstep() {
-    let bin = own_controller();
+    let (bin, _one_at_a_time) = own_controller();
     let sc = scenario_with(&bin, r#", "--kp", "800", "--kd", "100""#, "own");
     let s = session("own");
     let sum = sc.with_file_name("summary.json");
@@ -63,7 +72,7 @@ fn own_controller_passes_its_expect_in_lockstep() {
 
 #[test]
 fn own_controller_with_weak_gains_fails_expect() {
-    let bin = own_controller();
+    let (bin, _one_at_a_time) = own_controller();
     // K_P = 80: a lag the [expect] bound must catch; the [expect] bound must catch it.
     let sc = scenario_with(&bin, r#", "--kp", "80", "--kd", "16""#, "ownweak");
     let s = session("ownweak");
@@ -98,7 +107,7 @@ fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
     use std::process::{Command, Stdio};
     use std::time::Instant;
 
-    let bin = own_controller();
+    let (bin, _one_at_a_time) = own_controller();
     let sc = scenario_with(&bin, "", "ownkill");
     let sc_s = sc.to_str().unwrap();
     let s = session("ownkill");
