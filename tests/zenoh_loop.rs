@@ -307,8 +307,10 @@ fn a_second_controller_on_the_network_is_refused_and_the_plant_says_so() {
         "--session",
         &sp,
         "--lockstep",
+        // Long enough (≈ 3 s of lockstep over Zenoh) for the second controller's gateway
+        // to connect and answer under load: a 1 s run once ended before it did.
         "--duration",
-        "1",
+        "5",
         "--transport",
         "zenoh",
         "--listen",
