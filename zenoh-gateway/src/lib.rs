@@ -3,6 +3,7 @@
 //!
 //! - `endpoint`: the Zenoh session of one side (`--listen` or `--connect`, loopback
 //!   by default, no multicast scouting: a session reaches exactly the peer it names).
+//! - `pod`: messages as bytes (both framings below send them so).
 //! - `gateway`: `hilo-zenoh loop`, one side of a loop across machines.
 //! - `feed`: the monitor feed over Zenoh (`feed publish`, the bridge; `feed mirror`,
 //!   its remote end).
@@ -10,3 +11,4 @@
 pub mod endpoint;
 pub mod feed;
 pub mod gateway;
+pub mod pod;

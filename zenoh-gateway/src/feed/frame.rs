@@ -15,7 +15,11 @@ use hilo_wire::messages::{
 };
 use iceoryx2::prelude::ZeroCopySend;
 
-const MAGIC: [u8; 4] = *b"hzf1";
+use crate::pod::{bytes_of, read_into, type_name, Pod};
+
+/// "hilo zenoh monitor feed, version 1" (the loop's frames start `hzf1`: a frame on the
+/// wrong key is refused by its magic before anything else).
+const MAGIC: [u8; 4] = *b"hzm1";
 pub const HEADER_LEN: usize = 20;
 
 /// What a frame carries.
@@ -42,7 +46,7 @@ impl Kind {
 pub enum FrameError {
     #[error("frame of {len} bytes: shorter than its {HEADER_LEN}-byte header")]
     Short { len: usize },
-    #[error("frame does not start with the hilo feed magic `hzf1`")]
+    #[error("frame does not start with the hilo feed magic `hzm1`")]
     Magic,
     #[error("frame kind {kind} is unknown")]
     UnknownKind { kind: u8 },
@@ -69,8 +73,7 @@ fn layout_hash(parts: &[(&str, usize)]) -> u32 {
 }
 
 fn part<T: ZeroCopySend>() -> (&'static str, usize) {
-    // SAFETY: `type_name` only returns the name given by `#[type_name]`.
-    (unsafe { <T as ZeroCopySend>::type_name() }, size_of::<T>())
+    (type_name::<T>(), size_of::<T>())
 }
 
 fn kind_hash(kind: Kind) -> u32 {
@@ -83,27 +86,6 @@ fn kind_hash(kind: Kind) -> u32 {
         Kind::Stats => layout_hash(&[part::<StatsMsg>()]),
         Kind::PlantInfo => layout_hash(&[part::<PlantInfoMsg>()]),
         Kind::Estimate => layout_hash(&[part::<TelemetryMsg>()]),
-    }
-}
-
-/// The message bytes of `items`.
-///
-/// Sound for hilo's messages: they are `#[repr(C)]`, Copy, made of u32/u64/f64 fields
-/// and arrays of them with explicit `_reserved` fields where alignment would pad, so
-/// every byte is initialised (iceoryx2 already copies them byte for byte between
-/// processes).
-fn bytes_of<T: Copy>(items: &[T]) -> &[u8] {
-    // SAFETY: see above; the slice covers exactly the items' memory.
-    unsafe { std::slice::from_raw_parts(items.as_ptr().cast::<u8>(), std::mem::size_of_val(items)) }
-}
-
-/// Copies `dst.len()` messages out of `src` (exactly that many bytes, checked by the
-/// caller). Every bit pattern is a valid hilo message (integers and floats only).
-fn read_into<T: Copy>(src: &[u8], dst: &mut [T]) {
-    debug_assert_eq!(src.len(), std::mem::size_of_val(dst));
-    for (i, d) in dst.iter_mut().enumerate() {
-        // SAFETY: `src` holds `dst.len()` whole messages; unaligned reads of plain data.
-        *d = unsafe { std::ptr::read_unaligned(src.as_ptr().cast::<T>().add(i)) };
     }
 }
 
@@ -190,7 +172,7 @@ pub fn decode_batch(frame: &[u8]) -> Result<Box<MonitorBatch>, FrameError> {
 }
 
 /// A frame of one message (`stats`, `plant_info`, `estimate`).
-pub fn encode_one<T: Copy>(kind: Kind, msg: &T) -> Vec<u8> {
+pub fn encode_one<T: Pod>(kind: Kind, msg: &T) -> Vec<u8> {
     let mut f = header(kind, [1, 0, 0]);
     f.extend_from_slice(bytes_of(std::slice::from_ref(msg)));
     f
@@ -198,7 +180,7 @@ pub fn encode_one<T: Copy>(kind: Kind, msg: &T) -> Vec<u8> {
 
 /// The message of a one-message frame of `want` kind; `T` must be that kind's type
 /// (the callers below pair them).
-fn decode_one<T: Copy>(frame: &[u8], want: Kind, zero: T) -> Result<T, FrameError> {
+fn decode_one<T: Pod>(frame: &[u8], want: Kind, zero: T) -> Result<T, FrameError> {
     let (kind, counts) = parse_header(frame)?;
     if kind != want {
         return Err(FrameError::WrongKind { got: kind, want });

@@ -3,29 +3,13 @@
 //! iceoryx2 type name) and its size, so a gateway of another hilo version, or a
 //! message put on the wrong key, is refused on receipt instead of misread.
 
-use iceoryx2::prelude::ZeroCopySend;
+pub use crate::pod::Pod;
+use crate::pod::{bytes_of, fnv1a, read_one, type_name};
 
 /// The first four bytes of every frame ("hilo zenoh frame, version 1").
 pub const MAGIC: [u8; 4] = *b"hzf1";
 /// magic, type hash (u64), payload size (u32): little-endian.
 pub const HEADER_LEN: usize = 16;
-
-/// A payload type that may cross a gateway: plain data whose every bit pattern is a
-/// valid value (integers, floats and arrays of them) and that has no padding, so its
-/// bytes can be sent as they are and written back into a zeroed value.
-///
-/// # Safety
-/// Implement only for `#[repr(C)]` types made of integers, floats and arrays of them,
-/// without implicit padding.
-pub unsafe trait Pod: Copy + ZeroCopySend + std::fmt::Debug + 'static {}
-
-// SAFETY: all five are `#[repr(C)]` structs of u64/u32/f64/u8 fields and arrays, laid
-// out without padding (hilo-wire keeps explicit `_reserved` fields for alignment).
-unsafe impl Pod for hilo_wire::messages::StateMsg {}
-unsafe impl Pod for hilo_wire::messages::TorqueMsg {}
-unsafe impl Pod for hilo_wire::messages::TelemetryMsg {}
-unsafe impl Pod for hilo_wire::messages::PlantInfoMsg {}
-unsafe impl Pod for hilo_wire::messages::StatsMsg {}
 
 /// Why a received frame was not published.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -44,21 +28,8 @@ pub enum FrameError {
     },
 }
 
-/// FNV-1a, 64 bit: stable across builds and machines (std's hasher is not).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// The type's name as iceoryx2 compares it (`hilo::State/v3`, …).
-pub fn type_name<T: ZeroCopySend>() -> &'static str {
-    // SAFETY: `type_name` only returns the name the derive pinned; it reads nothing.
-    unsafe { <T as ZeroCopySend>::type_name() }
-}
-
 /// The type hash a frame of `T` carries.
-pub fn type_hash<T: ZeroCopySend>() -> u64 {
+pub fn type_hash<T: Pod>() -> u64 {
     fnv1a(type_name::<T>().as_bytes())
 }
 
@@ -69,9 +40,7 @@ pub fn encode<T: Pod>(msg: &T) -> Vec<u8> {
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&type_hash::<T>().to_le_bytes());
     out.extend_from_slice(&(size as u32).to_le_bytes());
-    // SAFETY: `T: Pod` has no padding, so all `size` bytes of `msg` are initialised.
-    let bytes = unsafe { std::slice::from_raw_parts((msg as *const T).cast::<u8>(), size) };
-    out.extend_from_slice(bytes);
+    out.extend_from_slice(bytes_of(std::slice::from_ref(msg)));
     out
 }
 
@@ -103,13 +72,7 @@ pub fn decode<T: Pod>(frame: &[u8]) -> Result<T, FrameError> {
             name: name(),
         });
     }
-    let mut out = std::mem::MaybeUninit::<T>::uninit();
-    // SAFETY: `payload` holds exactly size_of::<T>() bytes and every bit pattern is a
-    // valid `T` (`Pod`), so the copy initialises it completely.
-    unsafe {
-        std::ptr::copy_nonoverlapping(payload.as_ptr(), out.as_mut_ptr().cast::<u8>(), size);
-        Ok(out.assume_init())
-    }
+    Ok(read_one(payload))
 }
 
 #[cfg(test)]
