@@ -41,7 +41,7 @@ pub fn run(args: &BridgeArgs) -> i32 {
         eprintln!("hilo: --session: {e}");
         return 2;
     }
-    let exe = match monitor::remote::zenoh_exe() {
+    let exe = match hilo_cli::transport::zenoh_exe("hilo bridge zenoh") {
         Ok(e) => e,
         Err(e) => {
             eprintln!("hilo: {e}");

@@ -65,7 +65,7 @@ pub fn items(a: &BenchArgs, r: &Controller) -> Vec<Item> {
 
 /// `hilo-zenoh` beside the bench's `hilo`, if built.
 pub fn gateway_built(exe: &Path) -> bool {
-    exe.with_file_name("hilo-zenoh").is_file()
+    hilo_cli::transport::zenoh_exe_beside(exe).is_some()
 }
 
 /// The controller's own local session across the link.

@@ -87,7 +87,7 @@ impl TransportArgs {
         let Some(args) = self.gateway_args(role, session)? else {
             return Ok(Gateway { proc: None });
         };
-        let exe = gateway_exe()?;
+        let exe = zenoh_exe("--transport zenoh")?;
         let mut spec = Spec::new(format!("{role}'s zenoh gateway"), &exe, args);
         // Same process group as the role: a test or a launcher stopping the role's
         // group stops its gateway too.
@@ -116,25 +116,28 @@ impl TransportArgs {
     }
 }
 
-/// `hilo-zenoh` beside the running binary (`target/release/`, an install's `bin/`).
-pub fn gateway_exe() -> Result<PathBuf> {
-    let here = std::env::current_exe().map_err(|e| {
+/// `hilo-zenoh` beside `exe` (`target/release/`, an install's `bin/`; a test binary
+/// lives in `target/<profile>/deps/`, so one level up too). Zenoh is kept out of `hilo`'s
+/// own build, so every use of it runs this binary.
+pub fn zenoh_exe_beside(exe: &Path) -> Option<PathBuf> {
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    [dir, dir.parent().unwrap_or(dir)]
+        .into_iter()
+        .map(|d| d.join("hilo-zenoh"))
+        .find(|p| p.is_file())
+}
+
+/// `hilo-zenoh` beside the running binary, or a one-line error for `what` (the flag or
+/// command that needs it) saying how to build it.
+pub fn zenoh_exe(what: &str) -> Result<PathBuf> {
+    let here = std::env::current_exe()
+        .map_err(|e| HiloError::Usage(format!("{what}: cannot find the running binary: {e}")))?;
+    zenoh_exe_beside(&here).ok_or_else(|| {
         HiloError::Usage(format!(
-            "--transport zenoh: cannot find the running binary: {e}"
+            "{what}: {} not found; build it with `cargo build --release -p hilo-zenoh` (without --release for a debug hilo)",
+            here.with_file_name("hilo-zenoh").display()
         ))
-    })?;
-    let dir = here.parent().unwrap_or(Path::new("."));
-    // Test binaries live in target/<profile>/deps/; the gateway one level up.
-    for d in [dir, dir.parent().unwrap_or(dir)] {
-        let p = d.join("hilo-zenoh");
-        if p.is_file() {
-            return Ok(p);
-        }
-    }
-    Err(HiloError::Usage(format!(
-        "--transport zenoh: {} not found; build it with `cargo build --release -p hilo-zenoh`",
-        dir.join("hilo-zenoh").display()
-    )))
+    })
 }
 
 #[cfg(test)]
