@@ -281,8 +281,7 @@ struct Plant<'a, P> {
     waiting_logged: bool,
     in_fallback_logged: bool,
     bad_joints_logged: bool,
-    /// The controller whose answer was taken last, and whether another was named.
-    controller_id: u64,
+    /// Whether a second controller was named (the bound one is the cycle's).
     other_controller_logged: bool,
 }
 
@@ -327,7 +326,6 @@ impl<'a, P: Physics> Plant<'a, P> {
             waiting_logged: false,
             in_fallback_logged: false,
             bad_joints_logged: false,
-            controller_id: 0,
             other_controller_logged: false,
         }
     }
@@ -510,10 +508,7 @@ impl<'a, P: Physics> Plant<'a, P> {
     /// Count a received torque by its verdict; the accepted one is measured.
     fn take(&mut self, t: &TorqueMsg, a: u64) {
         match self.cycle.classify(t, a) {
-            Verdict::Accept => {
-                self.controller_id = t.controller_id;
-                self.measure(t, a)
-            }
+            Verdict::Accept => self.measure(t, a),
             Verdict::Repeat => self.c.repeats += 1,
             Verdict::HandshakeExtra => {}
             Verdict::Stale | Verdict::Foreign => {
@@ -536,12 +531,14 @@ impl<'a, P: Physics> Plant<'a, P> {
     /// more gateway on the network): say so once; the run takes torques only from the
     /// controller it shook hands with (until that one falls silent).
     fn note_other_controller(&mut self, t: &TorqueMsg) {
-        if self.other_controller_logged || t.controller_id == self.controller_id {
+        if self.other_controller_logged {
             return;
         }
+        // Unbound only comes while the run is bound to another controller.
+        let bound = self.cycle.bound_controller().unwrap_or_default();
         eprintln!(
             "plant: a second controller (id {}) answers beside controller {}, the one this run shook hands with; its torques are refused (unbound_torques)",
-            t.controller_id, self.controller_id
+            t.controller_id, bound
         );
         self.other_controller_logged = true;
     }
