@@ -7,41 +7,19 @@
 //! `cargo run --release -p hilo-model --example closed_vs_rbd`
 
 use std::hint::black_box;
-use std::time::Instant;
+
+#[path = "common/batches.rs"]
+mod batches;
+use batches::{median_ns, uniform};
 
 use hilo_model::model::{Planar4, Quanser4, RobotModel, Vec4};
 use hilo_model::params::{Planar4Params, Quanser4Params};
 use hilo_model::rbd::{self, Data, Model};
 use hilo_model::urdf;
 
-fn median_ns(mut f: impl FnMut(usize)) -> f64 {
-    const BATCHES: usize = 51;
-    const CALLS: usize = 2000;
-    for w in 0..2000 {
-        f(w);
-    }
-    let mut per_call: Vec<f64> = (0..BATCHES)
-        .map(|_| {
-            let t0 = Instant::now();
-            for i in 0..CALLS {
-                f(i);
-            }
-            t0.elapsed().as_nanos() as f64 / CALLS as f64
-        })
-        .collect();
-    per_call.sort_by(f64::total_cmp);
-    per_call[BATCHES / 2]
-}
-
 /// 64 states (q, v, a) uniform in (−3, 3), (−2, 2), (−2, 2), as rbd_batches draws them.
 fn states() -> Vec<[Vec4; 3]> {
-    let mut x = 0x243f6a8885a308d3_u64;
-    let mut r = move |s: f64| {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        s * ((x >> 11) as f64 / (1u64 << 52) as f64 - 1.0)
-    };
+    let mut r = uniform();
     let mut v = |s: f64| Vec4::new(r(s), r(s), r(s), r(s));
     (0..64).map(|_| [v(3.0), v(2.0), v(2.0)]).collect()
 }

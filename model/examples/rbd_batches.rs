@@ -8,29 +8,13 @@
 //! (scripts/bench_rbd_vs_pinocchio.sh alternates it with the Pinocchio binary).
 
 use std::hint::black_box;
-use std::time::Instant;
+
+#[path = "common/batches.rs"]
+mod batches;
+use batches::{median_ns, uniform};
 
 use hilo_model::rbd::{self, Data};
 use hilo_model::urdf;
-
-fn median_ns(mut f: impl FnMut(usize)) -> f64 {
-    const BATCHES: usize = 51;
-    const CALLS: usize = 2000;
-    for w in 0..2000 {
-        f(w);
-    }
-    let mut per_call: Vec<f64> = (0..BATCHES)
-        .map(|_| {
-            let t0 = Instant::now();
-            for i in 0..CALLS {
-                f(i);
-            }
-            t0.elapsed().as_nanos() as f64 / CALLS as f64
-        })
-        .collect();
-    per_call.sort_by(f64::total_cmp);
-    per_call[BATCHES / 2]
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -47,14 +31,7 @@ fn main() {
     };
     let n = model.nv();
     let mut data = Data::new(&model);
-    // xorshift, uniform in (−s, s): the same spread as Eigen's Random() * s.
-    let mut x = 0x243f6a8885a308d3_u64;
-    let mut r = move |s: f64| {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        s * ((x >> 11) as f64 / (1u64 << 52) as f64 - 1.0)
-    };
+    let mut r = uniform();
     let mut draw =
         |s: f64| -> Vec<Vec<f64>> { (0..64).map(|_| (0..n).map(|_| r(s)).collect()).collect() };
     let (q, v, a, tau) = (draw(3.0), draw(2.0), draw(2.0), draw(10.0));
