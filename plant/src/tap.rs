@@ -10,7 +10,7 @@
 //! subscriber each (controller, plant) and `telemetry` one (this thread) however many
 //! monitors attach; the hot loop pays one ring push per message (tens of ns), and the
 //! fan-out is paid once per batch of `MONITOR_BATCH` cycles, on another thread. The tap
-//! copies messages whole, whatever their joint count: it never looks inside them.
+//! copies only what a message holds (its valid part), whatever the room for 16 joints.
 //!
 //! The loop never waits for the tap: when the ring is full (the tap thread stalled for
 //! longer than the ring lasts) the message is dropped and counted, and the monitors see
@@ -25,7 +25,7 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use hilo_wire::messages::{
-    flags, MonitorBatch, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg, MONITOR_BATCH,
+    flags, MonitorBatch, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg, ValidPart, MONITOR_BATCH,
 };
 use hilo_wire::now_ns;
 use hilo_wire::session::{self, Pub, Session, Sub, TAP_TELEMETRY_BUFFER};
@@ -206,8 +206,8 @@ impl Relay {
             while let Ok(m) = ring.pop() {
                 match m {
                     Tapped::State(s) if s.flags & flags::FINAL != 0 => final_state = Some(s),
-                    Tapped::State(s) => self.push_state(s),
-                    Tapped::Torque(t) => self.push_torque(t),
+                    Tapped::State(s) => self.push_state(&s),
+                    Tapped::Torque(t) => self.push_torque(&t),
                 }
             }
             self.take_telemetry();
@@ -234,7 +234,7 @@ impl Relay {
                 std::thread::sleep(DRAIN_PERIOD);
                 self.take_telemetry();
             }
-            self.push_state(f);
+            self.push_state(&f);
             self.flush();
         }
         self.latch();
@@ -242,46 +242,53 @@ impl Relay {
         self.stats
     }
 
+    /// Telemetry straight from its sample into the batch, valid part only (a 16-joint
+    /// message with room for 160 estimates is 1.8 KB; a 4-joint fl-pd fills ~300 B).
     fn take_telemetry(&mut self) {
         while let Ok(Some(s)) = self.telemetry.receive() {
-            let t = *s;
-            drop(s);
-            if t.n_theta > 0 {
-                self.unlatched = Some(t);
-            }
-            self.last_telemetry_seq = Some(t.seq);
             if self.batch.n_telemetry as usize == MONITOR_BATCH {
                 self.flush();
             }
-            self.batch.telemetry[self.batch.n_telemetry as usize] = t;
+            let k = self.batch.n_telemetry as usize;
+            self.batch.telemetry[k].copy_valid_from(&s);
+            drop(s);
+            let t = &self.batch.telemetry[k];
+            if t.n_theta > 0 {
+                self.unlatched
+                    .get_or_insert_with(TelemetryMsg::zeroed)
+                    .copy_valid_from(t);
+            }
+            self.last_telemetry_seq = Some(t.seq);
             self.batch.n_telemetry += 1;
         }
     }
 
-    fn push_state(&mut self, s: StateMsg) {
+    fn push_state(&mut self, s: &StateMsg) {
         if self.batch.n_state as usize == MONITOR_BATCH {
             self.flush();
         }
-        self.batch.state[self.batch.n_state as usize] = s;
+        self.batch.state[self.batch.n_state as usize].copy_valid_from(s);
         self.batch.n_state += 1;
     }
 
-    fn push_torque(&mut self, t: TorqueMsg) {
+    fn push_torque(&mut self, t: &TorqueMsg) {
         self.last_torque_seq = Some(t.seq);
         if self.batch.n_torque as usize == MONITOR_BATCH {
             self.flush();
         }
-        self.batch.torque[self.batch.n_torque as usize] = t;
+        self.batch.torque[self.batch.n_torque as usize].copy_valid_from(t);
         self.batch.n_torque += 1;
     }
 
-    /// Publish the batch being filled, if it holds anything. With no monitor attached
-    /// this is a copy into shared memory and nothing else.
+    /// Publish the batch being filled, if it holds anything: its counts and the valid
+    /// part of each entry, written into the loaned sample (not the whole 148 KB batch
+    /// by value). With no monitor attached this is a copy into shared memory and
+    /// nothing else.
     fn flush(&mut self) {
         if self.batch.is_empty() {
             return;
         }
-        if session::send(&self.feed, self.batch).is_ok() {
+        if session::send_valid(&self.feed, &self.batch).is_ok() {
             self.stats.batches += 1;
         }
         self.batch.n_state = 0;

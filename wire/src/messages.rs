@@ -414,6 +414,36 @@ impl ValidPart for TelemetryMsg {
     }
 }
 
+impl ValidPart for MonitorBatch {
+    /// The counts and the filled entries' valid parts: a batch of a 4-joint loop
+    /// without estimates is then ~40 KB of writes instead of 148 KB, which the tap
+    /// thread copied on a core the loop needs, every batch.
+    #[inline]
+    unsafe fn write_valid(dst: *mut Self, src: &Self) {
+        // SAFETY: `write_valid`'s contract: `dst` is valid for writes of Self, so are
+        // its entries; every index below is under MONITOR_BATCH (the slices are).
+        unsafe {
+            use std::ptr::addr_of_mut;
+            addr_of_mut!((*dst).n_state).write(src.n_state);
+            addr_of_mut!((*dst).n_torque).write(src.n_torque);
+            addr_of_mut!((*dst).n_telemetry).write(src.n_telemetry);
+            addr_of_mut!((*dst)._reserved).write(src._reserved);
+            let state = addr_of_mut!((*dst).state).cast::<StateMsg>();
+            for (k, m) in src.states().iter().enumerate() {
+                StateMsg::write_valid(state.add(k), m);
+            }
+            let torque = addr_of_mut!((*dst).torque).cast::<TorqueMsg>();
+            for (k, m) in src.torques().iter().enumerate() {
+                TorqueMsg::write_valid(torque.add(k), m);
+            }
+            let telemetry = addr_of_mut!((*dst).telemetry).cast::<TelemetryMsg>();
+            for (k, m) in src.telemetry().iter().enumerate() {
+                TelemetryMsg::write_valid(telemetry.add(k), m);
+            }
+        }
+    }
+}
+
 impl StateMsg {
     pub fn zeroed() -> Self {
         StateMsg {

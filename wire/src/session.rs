@@ -55,10 +55,13 @@ pub const MAX_SUBSCRIBERS: usize = 24;
 /// is what the monitors actually queue (~19 MB for one monitor that lags a full queue).
 pub const MONITOR_FEED_BUFFER: usize = 128;
 /// Telemetry the plant's tap may queue (it drains every few ms, niced, so a loaded
-/// machine starves it): 4096 cycles, 14 ms of a spinning lockstep loop. 1024 lost a
-/// stretch of a recording when a 16-joint telemetry sample became 5× larger and the
-/// tap's drains slower. Reserved: 1.7 KB × 4098 × subscribers, touched as queued.
-pub const TAP_TELEMETRY_BUFFER: usize = 4096;
+/// machine starves it): 1024 cycles, 3.4 ms of a spinning lockstep loop, 1 s at 1 kHz.
+/// Deeper costs the loop: what is queued is what the controller's telemetry writes
+/// walk through, 1.8 KB apart (a 16-joint sample with room for 160 estimates), and at
+/// 4096 the 4-joint spinning lockstep round trip's p99 was 2.1× that of the 4-joint
+/// messages' 1024 × 0.3 KB (A/B, docs/performance.md); at 1024 it is ~1.1×. The tap
+/// copies only the valid parts (plant/src/tap.rs), so its drains are short.
+pub const TAP_TELEMETRY_BUFFER: usize = 1024;
 /// Queue depth on the latched, rarely sent services (`plant_info`, `estimate`): a
 /// subscriber wants the last sample, and 1.4–1.7 KB samples × [`MONITOR_BUFFER`] ×
 /// subscribers would reserve ~40 MB each for nothing.
