@@ -5,12 +5,17 @@
 #
 #   scripts/ab-round-trip.sh BEFORE_BIN AFTER_BIN [RUNS] [DURATION_S]
 #
-# Prints one line per run and the medians (and min–max spreads) of p50 and p99.
+# DURATION_S is simulated time: lockstep runs 1000 cycles per second of it, so the
+# default 100 is 100 000 cycles (a few seconds of a spinning loop) — long enough that
+# start-up (first touches of shared memory) does not make the p99. Prints one line
+# per run, the medians (and min–max spreads) of p50 and p99, and the medians of the
+# per-round B/A ratios: this VM switches between a fast and a slow mode for tens of
+# seconds at a time, which moves both sides of a round alike.
 set -euo pipefail
 a=${1:?before binary}
 b=${2:?after binary}
 runs=${3:-5}
-dur=${4:-3}
+dur=${4:-100}
 out=$(mktemp -d)
 echo "load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
 for i in $(seq 1 "$runs"); do
@@ -38,4 +43,10 @@ b50 = statistics.median(int(r[2]) for r in rows if r[0] == "B")
 a99 = statistics.median(int(r[3]) for r in rows if r[0] == "A")
 b99 = statistics.median(int(r[3]) for r in rows if r[0] == "B")
 print(f"B vs A: p50 {100 * (b50 / a50 - 1):+.1f} %, p99 {100 * (b99 / a99 - 1):+.1f} %")
+by = {(r[0], r[1]): r for r in rows}
+pairs = [(by[("A", i)], by[("B", i)]) for (s, i) in by if s == "A" and ("B", i) in by]
+r50 = [int(b[2]) / int(a[2]) for a, b in pairs]
+r99 = [int(b[3]) / int(a[3]) for a, b in pairs]
+print(f"per-round B/A: p50 {statistics.median(r50):.3f} ({min(r50):.2f}–{max(r50):.2f}), "
+      f"p99 {statistics.median(r99):.3f} ({min(r99):.2f}–{max(r99):.2f})")
 PY
