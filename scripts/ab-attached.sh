@@ -6,7 +6,7 @@
 #
 #   scripts/ab-attached.sh [ROUNDS] [DURATION_S]      (default 3 rounds of 5 s)
 #
-# Release build in CARGO_TARGET_DIR (default /work/target-rel-zfeed). The roles are
+# Release build in CARGO_TARGET_DIR (default target/). The roles are
 # started by hand (`hilo run` claims its session) so everything attaches before the
 # first cycle; the figures are the plant's report (round_trip_ns). Needs node and
 # tests/foxglove/node_modules (`npm ci` there; scripts/test.sh does it).
@@ -19,7 +19,7 @@ dur=${2:-5}
 if [ -n "${AB_BIN_DIR:-}" ]; then
   hilo=$AB_BIN_DIR/hilo
 else
-  export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-/work/target-rel-zfeed}
+  export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$PWD/target}
   cargo build --release -q -p hilo -p hilo-zenoh
   hilo=$CARGO_TARGET_DIR/release/hilo
 fi
