@@ -13,9 +13,10 @@
 //! for one entry each, S₀ is carried up into frame 1 once (`Sᵀ X* F = (X⁻¹ S) · F`), so
 //! joint 0's placement — and its `sin_cos` — is never needed: M does not depend on q₀.
 
-use super::data::{Data, MatN};
-use super::model::{Joint, Model};
+use super::data::Data;
+use super::model::{Joint, Model, MAX_DOF};
 use super::spatial::{Force, Se3, SymInertia};
+use super::subspace::sym_inertia_unit;
 
 /// `M(q)` into `data.m` (both triangles filled).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
@@ -24,6 +25,7 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     if n == 0 {
         return;
     }
+    assert!(n <= MAX_DOF);
     let joints = &model.joints[..n];
     // The placements first, in a pass of their own: `sin_cos` is a call, and every
     // vector register is caller-saved — inside the backward pass each call would spill
@@ -31,35 +33,55 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     for ((x, joint), &qi) in data.li_m_i[1..n].iter_mut().zip(&joints[1..]).zip(&q[1..]) {
         *x = joint.transform(qi);
     }
+    // M column-major: the pass writes the lower triangle only, column i (rows i..n)
+    // being contiguous, and the upper one is mirrored once at the end — one store per
+    // entry in the pass instead of two, one of them strided and index-checked.
+    let m = data.m.as_mut_slice();
     let mut composite = SymInertia::ZERO;
     for i in (1..n).rev() {
         let joint = &joints[i];
         composite = composite.add(&SymInertia::from_inertia(&joint.inertia));
-        data.fcrb[i] = joint.sym_inertia_s(&composite);
-        row(joint, &data.fcrb[i..n], &mut data.m, i);
+        let forces = &mut data.fcrb[i..n];
+        let col = &mut m[MAX_DOF * i + i..MAX_DOF * i + n];
+        // The joint's kind matched once per level, the unit axis as a constant.
+        match joint.revolute_unit() {
+            Some(0) => open_unit::<0>(&composite, forces, col),
+            Some(1) => open_unit::<1>(&composite, forces, col),
+            Some(_) => open_unit::<2>(&composite, forces, col),
+            None => open_general(joint, &composite, forces, col),
+        }
         if i > 1 {
             let x = &data.li_m_i[i];
-            carry_down(x, &mut data.fcrb[i..n]);
+            carry_down(x, forces);
             composite = composite.act(x);
         }
     }
     row_zero(model, data, &composite);
+    let m = data.m.as_mut_slice();
+    for j in 1..n {
+        for i in 0..j {
+            m[MAX_DOF * j + i] = m[MAX_DOF * i + j];
+        }
+    }
 }
 
-/// Row i of M (and, by symmetry, column i) from the open columns' forces in frame i.
+/// Column i opens (`forces[0] = Ĩᵢ Sᵢ`) and its entries `M_ji = Sᵢᵀ Fⱼ` (j ≥ i, the
+/// open columns' forces in frame i) go to `col`, for a revolute joint about e_K.
 #[inline(always)]
-fn row(joint: &Joint, forces: &[Force], m: &mut MatN, i: usize) {
-    let mut put = |j: usize, mij: f64| {
-        m[(i, j)] = mij;
-        m[(j, i)] = mij;
-    };
-    // The joint's kind matched once per row, not per entry ([`Joint::s_dot`]).
-    match joint.revolute_unit() {
-        Some(k) => (i..).zip(forces).for_each(|(j, f)| put(j, f.ang[k])),
-        None => {
-            let s = joint.subspace();
-            (i..).zip(forces).for_each(|(j, f)| put(j, s.dot(f)));
-        }
+fn open_unit<const K: usize>(composite: &SymInertia, forces: &mut [Force], col: &mut [f64]) {
+    forces[0] = sym_inertia_unit::<K>(composite);
+    for (mji, f) in col.iter_mut().zip(forces.iter()) {
+        *mji = f.ang[K];
+    }
+}
+
+/// [`open_unit`] for any other joint.
+#[inline(always)]
+fn open_general(joint: &Joint, composite: &SymInertia, forces: &mut [Force], col: &mut [f64]) {
+    forces[0] = joint.sym_inertia_s(composite);
+    let s = joint.subspace();
+    for (mji, f) in col.iter_mut().zip(forces.iter()) {
+        *mji = s.dot(f);
     }
 }
 
@@ -71,22 +93,22 @@ fn carry_down(x: &Se3, forces: &mut [Force]) {
     }
 }
 
-/// Row 0 from frame 1: `composite` is Ĩ₁ in frame 1 (zero for a one-joint chain),
-/// `data.fcrb[1..n]` the open columns there and `data.li_m_i[1]` frame 1 in frame 0.
+/// Row 0 from frame 1 (stored as column 0): `composite` is Ĩ₁ in frame 1 (zero for a
+/// one-joint chain), `data.fcrb[1..n]` the open columns there and `data.li_m_i[1]`
+/// frame 1 in frame 0.
 #[inline(always)]
 fn row_zero(model: &Model, data: &mut Data, composite: &SymInertia) {
     let n = model.nv();
     let j0 = &model.joints[0];
     let own = j0.s_dot(&j0.sym_inertia_s(&SymInertia::from_inertia(&j0.inertia)));
+    let col = &mut data.m.as_mut_slice()[..n];
     if n == 1 {
-        data.m[(0, 0)] = own;
+        col[0] = own;
         return;
     }
     let s0 = data.li_m_i[1].act_inv_motion(&j0.subspace());
-    data.m[(0, 0)] = own + s0.dot(&composite.mul_motion(&s0));
-    for (j, f) in (1..n).zip(&data.fcrb[1..n]) {
-        let m0j = s0.dot(f);
-        data.m[(0, j)] = m0j;
-        data.m[(j, 0)] = m0j;
+    col[0] = own + s0.dot(&composite.mul_motion(&s0));
+    for (mj0, f) in col[1..].iter_mut().zip(&data.fcrb[1..n]) {
+        *mj0 = s0.dot(f);
     }
 }

@@ -88,19 +88,15 @@ impl Joint {
         match self.kind {
             JointKind::Revolute => {
                 let (s, c) = q.sin_cos();
-                let r0 = &self.placement.r;
                 // About e_k: columns k+1, k+2 (cyclic) of R₀ rotate in their plane,
                 // column k stays.
-                if let Some(k) = self.unit_axis {
-                    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-                    let (ca, cb) = (r0.column(a), r0.column(b));
-                    let mut r = *r0;
-                    r.set_column(a, &(ca * c + cb * s));
-                    r.set_column(b, &(cb * c - ca * s));
-                    return Se3 {
-                        r,
-                        p: self.placement.p,
-                    };
+                // Matched to a constant axis: with k a run-time index the two columns
+                // went through the stack (a store-forwarding stall per joint).
+                match self.unit_axis {
+                    Some(0) => return self.turn::<1, 2>(c, s),
+                    Some(1) => return self.turn::<2, 0>(c, s),
+                    Some(_) => return self.turn::<0, 1>(c, s),
+                    None => {}
                 }
                 // Rodrigues, premultiplied by the placement's rotation at build time:
                 // R₀ (c 1 + s [a]× + (1 − c) a aᵀ) = K₀ + c K_c + s K_s.
@@ -114,6 +110,21 @@ impl Joint {
                 r: self.placement.r,
                 p: self.placement.p + self.rot[0].column(0) * q,
             },
+        }
+    }
+
+    /// `placement · exp(S q)` about the unit axis e_k, (A, B) = (k + 1, k + 2) mod 3:
+    /// columns A and B of R₀ turn in their plane, column k stays.
+    #[inline(always)]
+    fn turn<const A: usize, const B: usize>(&self, c: f64, s: f64) -> Se3 {
+        let r0 = &self.placement.r;
+        let (ca, cb) = (r0.column(A), r0.column(B));
+        let mut r = *r0;
+        r.set_column(A, &(ca * c + cb * s));
+        r.set_column(B, &(cb * c - ca * s));
+        Se3 {
+            r,
+            p: self.placement.p,
         }
     }
 

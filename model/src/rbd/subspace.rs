@@ -85,19 +85,27 @@ impl Joint {
     #[inline(always)]
     pub fn sym_inertia_s(&self, i: &SymInertia) -> Force {
         match self.revolute_unit() {
-            Some(k) => {
-                let [xx, xy, yy, xz, yz, zz] = i.i;
-                let ang = match k {
-                    0 => Vec3::new(xx, xy, xz),
-                    1 => Vec3::new(xy, yy, yz),
-                    _ => Vec3::new(xz, yz, zz),
-                };
-                Force {
-                    lin: -cross_unit(&i.h, k, 1.0),
-                    ang,
-                }
-            }
+            Some(0) => sym_inertia_unit::<0>(i),
+            Some(1) => sym_inertia_unit::<1>(i),
+            Some(_) => sym_inertia_unit::<2>(i),
             None => i.mul_motion(&self.subspace()),
         }
     }
+}
+
+/// `I e₃₊ₖ` for a constant axis K: `(−h × e_K, column K of I_o)`. The axis is a
+/// constant so that the components land in registers — with a run-time k the cross
+/// product went through the stack and was read back with a wider load
+/// (a store-forwarding stall on the way to every column of M).
+#[inline(always)]
+pub(super) fn sym_inertia_unit<const K: usize>(i: &SymInertia) -> Force {
+    let [xx, xy, yy, xz, yz, zz] = i.i;
+    let h = &i.h;
+    // −h × e_K, component K zero.
+    let (lin, ang) = match K {
+        0 => (Vec3::new(0.0, -h.z, h.y), Vec3::new(xx, xy, xz)),
+        1 => (Vec3::new(h.z, 0.0, -h.x), Vec3::new(xy, yy, yz)),
+        _ => (Vec3::new(-h.y, h.x, 0.0), Vec3::new(xz, yz, zz)),
+    };
+    Force { lin, ang }
 }
