@@ -20,12 +20,24 @@ use super::subspace::sym_inertia_unit;
 
 /// `M(q)` into `data.m` (both triangles filled).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
-    let n = model.nv();
+    // The seed arms' joint counts (Panda 7, UR5 6) get a copy of the pass with n a
+    // constant (loop bounds and slice lengths known: fewer checks and loop tests),
+    // measured 6 % faster on the Panda than the same code with n a variable.
+    match model.nv() {
+        7 => crba_n(model, data, q, 7),
+        6 => crba_n(model, data, q, 6),
+        n => crba_n(model, data, q, n),
+    }
+}
+
+/// The pass, for `n = model.nv()`.
+#[inline(always)]
+fn crba_n(model: &Model, data: &mut Data, q: &[f64], n: usize) {
     debug_assert_eq!(q.len(), n);
     if n == 0 {
         return;
     }
-    assert!(n <= MAX_DOF);
+    assert!(n <= MAX_DOF && n == model.nv());
     let joints = &model.joints[..n];
     // The placements first, in a pass of their own: `sin_cos` is a call, and every
     // vector register is caller-saved — inside the backward pass each call would spill
@@ -52,11 +64,14 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
         }
         if i > 1 {
             let x = &data.li_m_i[i];
-            carry_down(x, forces);
+            // The composite (the level-to-level dependency chain) first, then the
+            // columns, whose carries are independent of each other: 3 % faster than
+            // the other order.
             composite = composite.act(x);
+            carry_down(x, forces);
         }
     }
-    row_zero(model, data, &composite);
+    row_zero(model, data, &composite, n);
     let m = data.m.as_mut_slice();
     for j in 1..n {
         for i in 0..j {
@@ -97,8 +112,7 @@ fn carry_down(x: &Se3, forces: &mut [Force]) {
 /// one-joint chain), `data.fcrb[1..n]` the open columns there and `data.li_m_i[1]`
 /// frame 1 in frame 0.
 #[inline(always)]
-fn row_zero(model: &Model, data: &mut Data, composite: &SymInertia) {
-    let n = model.nv();
+fn row_zero(model: &Model, data: &mut Data, composite: &SymInertia, n: usize) {
     let j0 = &model.joints[0];
     let own = j0.s_dot(&j0.sym_inertia_s(&SymInertia::from_inertia(&j0.inertia)));
     let col = &mut data.m.as_mut_slice()[..n];
