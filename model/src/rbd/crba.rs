@@ -12,6 +12,13 @@
 //! Row 0 is the exception: instead of carrying every open column (and Ĩ₁) into frame 0
 //! for one entry each, S₀ is carried up into frame 1 once (`Sᵀ X* F = (X⁻¹ S) · F`), so
 //! joint 0's placement — and its `sin_cos` — is never needed: M does not depend on q₀.
+//!
+//! Stores: the pass writes M's lower triangle only — column i, rows i..n, contiguous in
+//! the column-major matrix — and mirrors it once at the end. The joint's unit axis is
+//! matched once per level to a constant, so that `Fᵢ` and the entries are read from
+//! registers, not through a run-time index: on the Panda 5051 → 4499 instructions per
+//! call from these two, 3943 with the copies for n = 6, 7 below (docs/performance.md
+//! has the timings).
 
 use super::data::Data;
 use super::model::{Joint, Model, MAX_DOF};
