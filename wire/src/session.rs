@@ -14,8 +14,9 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
+use iceoryx2::service::builder::event::{EventCreateError, EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{
-    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+    PublishSubscribeCreateError, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
 
 use crate::error::{WireError, WireResult as Result};
@@ -223,42 +224,36 @@ impl Session {
         let type_name = unsafe { <T as ZeroCopySend>::type_name() };
         // Every process opens with exactly these settings, so open never asks for more
         // than the creator configured.
-        let mut last_err = None;
-        for _ in 0..3 {
-            match self
-                .node
-                .service_builder(&svc_name)
-                .publish_subscribe::<T>()
-                .max_publishers(MAX_PUBLISHERS)
-                .max_subscribers(max_subscribers)
-                .max_nodes(MAX_NODES)
-                .history_size(history)
-                .subscriber_max_buffer_size(max_buffer)
-                .subscriber_max_borrowed_samples(2)
-                .enable_safe_overflow(true)
-                .open_or_create()
-            {
-                Ok(f) => return Ok(f),
-                Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
-                    PublishSubscribeOpenError::IncompatibleTypes,
-                )) => {
-                    return Err(WireError::IncompatibleType {
-                        service: name,
-                        type_name,
-                        size: std::mem::size_of::<T>(),
-                    });
-                }
-                Err(source) => {
-                    // Creation races between processes starting together: retry briefly.
-                    last_err = Some(source);
-                    std::thread::sleep(Duration::from_millis(20));
-                }
-            }
+        let result = retry_creation_race(
+            || {
+                self.node
+                    .service_builder(&svc_name)
+                    .publish_subscribe::<T>()
+                    .max_publishers(MAX_PUBLISHERS)
+                    .max_subscribers(max_subscribers)
+                    .max_nodes(MAX_NODES)
+                    .history_size(history)
+                    .subscriber_max_buffer_size(max_buffer)
+                    .subscriber_max_borrowed_samples(2)
+                    .enable_safe_overflow(true)
+                    .open_or_create()
+            },
+            pubsub_race,
+        );
+        match result {
+            Ok(f) => Ok(f),
+            Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                PublishSubscribeOpenError::IncompatibleTypes,
+            )) => Err(WireError::IncompatibleType {
+                service: name,
+                type_name,
+                size: std::mem::size_of::<T>(),
+            }),
+            Err(source) => Err(WireError::PubSub {
+                service: name,
+                source,
+            }),
         }
-        Err(WireError::PubSub {
-            service: name,
-            source: last_err.expect("three attempts failed"),
-        })
     }
 
     fn svc_name(&self, name: &str) -> Result<ServiceName> {
@@ -273,27 +268,21 @@ impl Session {
     fn event(&self, leaf: &str) -> Result<EventSvc> {
         let name = service_name(&self.name, leaf);
         let svc_name = self.svc_name(&name)?;
-        let mut last_err = None;
-        for _ in 0..3 {
-            match self
-                .node
-                .service_builder(&svc_name)
-                .event()
-                .max_notifiers(8)
-                .max_listeners(8)
-                .max_nodes(MAX_NODES)
-                .open_or_create()
-            {
-                Ok(f) => return Ok(f),
-                Err(source) => {
-                    last_err = Some(source);
-                    std::thread::sleep(Duration::from_millis(20));
-                }
-            }
-        }
-        Err(WireError::Event {
+        retry_creation_race(
+            || {
+                self.node
+                    .service_builder(&svc_name)
+                    .event()
+                    .max_notifiers(8)
+                    .max_listeners(8)
+                    .max_nodes(MAX_NODES)
+                    .open_or_create()
+            },
+            event_race,
+        )
+        .map_err(|source| WireError::Event {
             service: name,
-            source: last_err.expect("three attempts failed"),
+            source,
         })
     }
 
@@ -413,6 +402,58 @@ pub fn listener(svc: &EventSvc, name: &str) -> Result<Listen> {
             service: name.to_string(),
             source,
         })
+}
+
+/// How long a role waits out another process creating the same service before it
+/// reports the error: processes start together and open-or-create the same services,
+/// and on a loaded machine the creator may be preempted (or stopped) halfway.
+const CREATION_RACE_NS: u64 = 2_000_000_000;
+
+/// `attempt` until it succeeds: a creation race (`race`) is waited out for up to
+/// [`CREATION_RACE_NS`], any other error gets three attempts in all (as before).
+fn retry_creation_race<F, E>(
+    mut attempt: impl FnMut() -> std::result::Result<F, E>,
+    race: fn(&E) -> bool,
+) -> std::result::Result<F, E> {
+    let until = crate::now_ns() + CREATION_RACE_NS;
+    let mut attempts = 0;
+    loop {
+        attempts += 1;
+        match attempt() {
+            Err(e) if attempts < 3 || (race(&e) && crate::now_ns() < until) => {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            r => return r,
+        }
+    }
+}
+
+/// Another process is creating or removing the service right now.
+fn pubsub_race(e: &PublishSubscribeOpenOrCreateError) -> bool {
+    use PublishSubscribeCreateError as C;
+    use PublishSubscribeOpenError as O;
+    use PublishSubscribeOpenOrCreateError as E;
+    matches!(
+        e,
+        E::SystemInFlux
+            | E::PublishSubscribeOpenError(
+                O::HangsInCreation | O::DoesNotExist | O::IsMarkedForDestruction
+            )
+            | E::PublishSubscribeCreateError(C::IsBeingCreatedByAnotherInstance | C::AlreadyExists)
+    )
+}
+
+/// Another process is creating or removing the service right now.
+fn event_race(e: &EventOpenOrCreateError) -> bool {
+    use EventCreateError as C;
+    use EventOpenError as O;
+    use EventOpenOrCreateError as E;
+    matches!(
+        e,
+        E::SystemInFlux
+            | E::EventOpenError(O::HangsInCreation | O::DoesNotExist | O::IsMarkedForDestruction)
+            | E::EventCreateError(C::IsBeingCreatedByAnotherInstance | C::AlreadyExists)
+    )
 }
 
 /// Publish `msg`'s valid part (header and n entries, [`ValidPart`]) written straight
