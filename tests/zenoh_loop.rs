@@ -110,8 +110,10 @@ fn a_lockstep_run_across_zenoh_passes_the_scenarios_expectations() {
     );
 }
 
+/// In CI too: the debug Zenoh path keeps 1 kHz with the other tests of this file
+/// running beside it and a release build in the background (load 2–3); it was left
+/// out of the suite once when four builds at a time (load 15–22) made it miss.
 #[test]
-#[ignore = "the debug-build Zenoh path (zenoh crates at opt-level 0) misses most 1 kHz deadlines on a loaded 2-core VM; run with --ignored on a quiet machine"]
 fn a_1khz_paced_run_across_zenoh_passes_the_tracking_bound() {
     let (v, text) = run_over_zenoh("zpaced", 0.9, &["--wait", "event"]);
     assert_expectations_passed(&v, &text);
