@@ -38,13 +38,13 @@ pub fn run(args: &BridgeArgs) -> i32 {
         ready_file,
     } = &args.kind;
     if let Err(e) = hilo_wire::session::validate_session_name(session) {
-        eprintln!("hilo: --session: {e}");
+        shared::say!("hilo: --session: {e}");
         return 2;
     }
     let exe = match hilo_cli::transport::zenoh_exe("hilo bridge zenoh") {
         Ok(e) => e,
         Err(e) => {
-            eprintln!("hilo: {e}");
+            shared::say!("hilo: {e}");
             return 2;
         }
     };
@@ -58,7 +58,7 @@ pub fn run(args: &BridgeArgs) -> i32 {
     }
     // Replaces this process: signals and the exit status are the bridge's own.
     let err = cmd.exec();
-    eprintln!(
+    shared::say!(
         "hilo: {}",
         HiloError::Spawn {
             role: exe.display().to_string(),

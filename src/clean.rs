@@ -120,7 +120,7 @@ pub fn run(args: &CleanArgs) -> i32 {
         sessions_on_machine().into_iter().collect()
     } else {
         if let Err(e) = validate_session_name(&args.session) {
-            eprintln!("hilo: error: {e}");
+            shared::say!("hilo: error: {e}");
             return e.exit_code();
         }
         vec![args.session.clone()]
@@ -147,7 +147,7 @@ pub fn run(args: &CleanArgs) -> i32 {
                 }
             }
             Err(e) => {
-                eprintln!("hilo: error: {}", HiloError::Usage(e.to_string()));
+                shared::say!("hilo: error: {}", HiloError::Usage(e.to_string()));
                 code = e.exit_code();
             }
         }

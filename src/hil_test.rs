@@ -242,35 +242,35 @@ fn last_line(s: &str) -> &str {
 pub fn run(args: &TestArgs) -> i32 {
     let files = match collect(&args.paths) {
         Ok(f) if f.is_empty() => {
-            eprintln!("hilo test: error: no scenario files (*.toml) found");
+            shared::say!("hilo test: error: no scenario files (*.toml) found");
             return 2;
         }
         Ok(f) => f,
         Err(e) => {
-            eprintln!("hilo test: error: {e}");
+            shared::say!("hilo test: error: {e}");
             return 2;
         }
     };
     if args.jobs == 0 {
-        eprintln!("hilo test: error: --jobs 0: need at least 1");
+        shared::say!("hilo test: error: --jobs 0: need at least 1");
         return 2;
     }
     let exe = match std::env::current_exe() {
         Ok(e) => e,
         Err(e) => {
-            eprintln!("hilo test: error: cannot find own executable: {e}");
+            shared::say!("hilo test: error: cannot find own executable: {e}");
             return 1;
         }
     };
     let dir = std::env::temp_dir().join(format!("hilo-test-{}", std::process::id()));
     if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("hilo test: error: {}: {e}", dir.display());
+        shared::say!("hilo test: error: {}: {e}", dir.display());
         return 1;
     }
     let code = match golden_mode(args) {
         Some(Ok(mode)) => run_golden(args, &mode, &files, &dir),
         Some(Err(e)) => {
-            eprintln!("hilo test: error: {e}");
+            shared::say!("hilo test: error: {e}");
             2
         }
         None => run_plain(args, &exe, &files, &dir),
@@ -282,14 +282,14 @@ pub fn run(args: &TestArgs) -> i32 {
 /// `hilo test` without goldens: each scenario's `[expect]` table, a results table, JUnit.
 fn run_plain(args: &TestArgs, exe: &Path, files: &[PathBuf], dir: &Path) -> i32 {
     let n = files.len();
-    eprintln!(
+    shared::say!(
         "hilo test: {n} scenario(s), {} at a time{}",
         args.jobs,
         if args.lockstep { ", lockstep" } else { "" }
     );
     let t0 = Instant::now();
     let show = |k: usize, r: &CaseResult| {
-        eprintln!(
+        shared::say!(
             "[{k}/{n}] {:<28} {} ({:.1} s){}",
             r.name,
             if r.pass { "PASS" } else { "FAIL" },
@@ -316,7 +316,7 @@ fn run_plain(args: &TestArgs, exe: &Path, files: &[PathBuf], dir: &Path) -> i32 
     );
     if let Some(p) = &args.junit {
         if let Err(e) = std::fs::write(p, junit_xml(&results, t0.elapsed().as_secs_f64())) {
-            eprintln!(
+            shared::say!(
                 "hilo test: error: {}: cannot write JUnit XML: {e}",
                 p.display()
             );
@@ -400,7 +400,7 @@ fn golden_mode(args: &TestArgs) -> Option<Result<golden::Mode, String>> {
 /// (with the first divergence), the totals, then `--report` and `--junit`.
 fn run_golden(args: &TestArgs, mode: &golden::Mode, files: &[PathBuf], tmp: &Path) -> i32 {
     if let Err(e) = golden::check_stems(files) {
-        eprintln!("hilo test: error: {e}");
+        shared::say!("hilo test: error: {e}");
         return 2;
     }
     let n = files.len();
@@ -410,7 +410,7 @@ fn run_golden(args: &TestArgs, mode: &golden::Mode, files: &[PathBuf], tmp: &Pat
             format!("recorded ({duration_s} s, lockstep) into {}", dir.display())
         }
     };
-    eprintln!("hilo test: {n} scenario(s) {what}, {} at a time", args.jobs);
+    shared::say!("hilo test: {n} scenario(s) {what}, {} at a time", args.jobs);
     let t0 = Instant::now();
     let wait = args.wait.as_str();
     let show = |k: usize, c: &golden::GoldenCase| {
@@ -438,7 +438,7 @@ fn run_golden(args: &TestArgs, mode: &golden::Mode, files: &[PathBuf], tmp: &Pat
     );
     if let Some(p) = &args.report {
         if let Err(e) = golden::write_report(p, mode, &cases) {
-            eprintln!("hilo test: error: cannot write the report: {e}");
+            shared::say!("hilo test: error: cannot write the report: {e}");
             return 1;
         }
     }
@@ -456,7 +456,7 @@ fn run_golden(args: &TestArgs, mode: &golden::Mode, files: &[PathBuf], tmp: &Pat
             })
             .collect();
         if let Err(e) = std::fs::write(p, junit_xml(&results, t0.elapsed().as_secs_f64())) {
-            eprintln!(
+            shared::say!(
                 "hilo test: error: {}: cannot write JUnit XML: {e}",
                 p.display()
             );

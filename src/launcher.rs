@@ -267,7 +267,7 @@ fn claim_session(session: &str) -> Result<iceoryx2::config::Config> {
     let cfg = session_config(session)?;
     let cleaned = cleanup_dead_nodes(&cfg);
     if cleaned.dead_removed > 0 {
-        eprintln!(
+        shared::say!(
             "hilo: session `{session}`: removed stale resources of {} dead node(s)",
             cleaned.dead_removed
         );
@@ -317,7 +317,7 @@ fn start_monitor(args: &RunArgs, base: &[String], exe: &Path, dir: &RunDir) -> R
             ));
         }
         if Instant::now() > until || signals::stop_requested() {
-            eprintln!("hilo: the monitor is slow to subscribe; starting the loop anyway");
+            shared::say!("hilo: the monitor is slow to subscribe; starting the loop anyway");
             break;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -392,7 +392,7 @@ fn supervise_roles(roles: &mut Roles) -> Ending {
         std::thread::sleep(Duration::from_millis(10));
         poll_all(&mut roles.procs);
         if signals::stop_requested() {
-            eprintln!("hilo: stopping (signal {})", signals::last_signal());
+            shared::say!("hilo: stopping (signal {})", signals::last_signal());
             stop_all(&mut roles.procs, Duration::from_secs(5));
             return Ending {
                 failure: None,
@@ -403,7 +403,7 @@ fn supervise_roles(roles: &mut Roles) -> Ending {
             return plant_finished(roles, s);
         }
         if let Some(failure) = early_exit(roles, &mut clean_exit_since) {
-            eprintln!("hilo: {failure}: stopping the others");
+            shared::say!("hilo: {failure}: stopping the others");
             stop_all(&mut roles.procs, Duration::from_secs(3));
             return Ending {
                 failure: Some(failure),
@@ -486,7 +486,7 @@ fn controller_report(role: &Proc, sc: &Scenario, ending: &mut Ending) -> Control
         return required_report(role, ending);
     }
     role.read_report().unwrap_or_else(|e| {
-        eprintln!(
+        shared::say!(
             "hilo: the command controller wrote no report ({e}): its figures (tracking, estimates, \
              compute time unless its torques carry the stamps) are absent; the plant's are complete"
         );
@@ -519,7 +519,7 @@ pub fn run(args: &RunArgs) -> i32 {
     match run_inner(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("hilo: error: {e}");
+            shared::say!("hilo: error: {e}");
             e.exit_code()
         }
     }
@@ -529,7 +529,7 @@ fn run_inner(args: &RunArgs) -> Result<i32> {
     let common = args.common();
     // Validate everything before any process starts.
     let sc = common.load_scenario()?;
-    sc.notes.iter().for_each(|n| eprintln!("{n}"));
+    sc.notes.iter().for_each(|n| shared::say!("{n}"));
     if args.no_monitor && (args.record.is_some() || args.hlog.is_some() || args.foxglove.is_some())
     {
         return Err(HiloError::Usage(
@@ -650,11 +650,11 @@ fn finish_run(
         write_json(p, &summary).map_err(|e| HiloError::file(p, "cannot write summary", e))?;
     }
     if let Some(f) = failure {
-        eprintln!("hilo: run failed: {f}");
+        shared::say!("hilo: run failed: {f}");
         return Ok(1);
     }
     if failed_expectations > 0 {
-        eprintln!("hilo: {failed_expectations} expectation(s) failed");
+        shared::say!("hilo: {failed_expectations} expectation(s) failed");
         return Ok(EXIT_EXPECTATION_FAILED);
     }
     Ok(0)
@@ -757,7 +757,7 @@ fn compare_without_subtask(args: &RunArgs, session: &str) -> Result<(f64, Vec<f6
         hlog: None,
         ..args.clone()
     };
-    eprintln!(
+    shared::say!(
         "hilo: comparison run with the sub-task off (Ψ = 0), session `{}`",
         second.session
     );

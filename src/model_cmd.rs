@@ -65,7 +65,7 @@ pub fn run(args: &ModelArgs) -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("hilo: error: {e}");
+            shared::say!("hilo: error: {e}");
             e.exit_code()
         }
     }

@@ -105,7 +105,7 @@ pub fn run(args: &ParamArgs) -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("hilo param: error: {e}");
+            shared::say!("hilo param: error: {e}");
             e.exit_code()
         }
     }

@@ -162,7 +162,7 @@ fn watch(args: &SoakArgs, run: &mut Proc, t0: Instant) -> Result<Vec<RoleRss>, S
                 .iter()
                 .map(|r| format!("{} {:+} KiB", r.role, r.growth_kib))
                 .collect();
-            eprintln!(
+            shared::say!(
                 "hilo soak: {:.0} s, RSS growth: {}",
                 t0.elapsed().as_secs_f64(),
                 growth.join(", ")
@@ -184,7 +184,7 @@ fn stop(mut run: Proc) {
 
 pub fn run(args: &SoakArgs) -> i32 {
     if !(args.duration.is_finite() && args.duration > 0.0) {
-        eprintln!(
+        shared::say!(
             "hilo soak: error: --duration {}: must be a number of seconds > 0",
             args.duration
         );
@@ -195,11 +195,11 @@ pub fn run(args: &SoakArgs) -> i32 {
     let mut child = match start_run(args, &session, &summary_path) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("hilo soak: error: cannot start hilo run: {e}");
+            shared::say!("hilo soak: error: cannot start hilo run: {e}");
             return 1;
         }
     };
-    eprintln!(
+    shared::say!(
         "hilo soak: {} s of lockstep ({}), session `{session}`",
         args.duration,
         args.wait.as_str()
@@ -210,7 +210,7 @@ pub fn run(args: &SoakArgs) -> i32 {
     let rss = match watched {
         Ok(rss) => rss,
         Err(e) => {
-            eprintln!("hilo soak: error: {e}");
+            shared::say!("hilo soak: error: {e}");
             return 1;
         }
     };
@@ -218,7 +218,7 @@ pub fn run(args: &SoakArgs) -> i32 {
     let summary: RunSummary = match hilo_cli::supervise::read_json(&summary_path).ok() {
         Some(s) => s,
         None => {
-            eprintln!("hilo soak: error: the run wrote no summary");
+            shared::say!("hilo soak: error: the run wrote no summary");
             return 1;
         }
     };
@@ -280,15 +280,15 @@ fn finish(args: &SoakArgs, summary: RunSummary, rss: Vec<RoleRss>, wall_s: f64) 
     );
     if let Some(p) = &args.report {
         if let Err(e) = write_json(p, &report) {
-            eprintln!("hilo soak: error: {}: {e}", p.display());
+            shared::say!("hilo soak: error: {}: {e}", p.display());
             return 1;
         }
     }
     if report.pass {
-        eprintln!("hilo soak: PASS");
+        shared::say!("hilo soak: PASS");
         0
     } else {
-        eprintln!("hilo soak: FAIL: {}", report.problems.join("; "));
+        shared::say!("hilo soak: FAIL: {}", report.problems.join("; "));
         1
     }
 }

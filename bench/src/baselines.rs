@@ -115,7 +115,7 @@ pub fn peer_main(a: &PeerArgs) -> i32 {
     match peer(a) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("bench-peer {:?}: error: {e}", a.kind);
+            shared::say!("bench-peer {:?}: error: {e}", a.kind);
             1
         }
     }

@@ -216,7 +216,7 @@ pub fn controllers(given: &[PathBuf]) -> Vec<Controller> {
                 rate_hz: s.run.rate_hz,
                 joints: s.n_joints(),
             }),
-            Err(e) => eprintln!("hilo bench: skipping {}: {e}", f.display()),
+            Err(e) => shared::say!("hilo bench: skipping {}: {e}", f.display()),
         }
     }
     // The reference controller first: fl-pd, the loop's default.
@@ -500,12 +500,12 @@ impl Progress {
         if self.tty {
             eprint!("\r\x1b[2K{line}");
         } else {
-            eprintln!("{line}");
+            shared::say!("{line}");
         }
     }
     fn finish(&self) {
         if self.tty {
-            eprintln!();
+            shared::say!();
         }
     }
 }
@@ -679,7 +679,7 @@ pub fn run(a: &BenchArgs) -> i32 {
     match run_inner(a) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("hilo bench: error: {e}");
+            shared::say!("hilo bench: error: {e}");
             2
         }
     }
@@ -750,7 +750,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
         git_rev: command_output("git", &["rev-parse", "--short", "HEAD"]),
         ..Meta::default()
     };
-    eprintln!(
+    shared::say!(
         "hilo bench: {} items ({} controller(s): {}), about {:.0} s; output in {}; load average {}",
         items.len(),
         ctrls.len(),
@@ -776,7 +776,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
     let soak_idx = (!a.quick && a.soak > 0.0).then(|| items.len() - 1);
     for (i, item) in items.iter().enumerate() {
         if shared::signals::stop_requested() {
-            eprintln!("\nhilo bench: interrupted; writing what was measured");
+            shared::say!("\nhilo bench: interrupted; writing what was measured");
             break;
         }
         prog.show(i, &item.label());
@@ -784,14 +784,14 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
             Item::Baseline(b) => {
                 let r = run_baseline(&exe, b, &dir, i, &gaps);
                 if let Some(f) = &r.failure {
-                    eprintln!("\nhilo bench: baseline {}: {f}", r.id());
+                    shared::say!("\nhilo bench: baseline {}: {f}", r.id());
                 }
                 rep.baselines.push(r);
             }
             Item::Cell(c) => {
                 let r = matrix::run_cell(&exe, c, &dir, i, &gaps);
                 if let Some(f) = &r.failure {
-                    eprintln!("\nhilo bench: cell {}: {f}", r.id);
+                    shared::say!("\nhilo bench: cell {}: {f}", r.id);
                 }
                 if Some(i) == soak_idx {
                     rep.soak = Some(r.id.clone());
@@ -839,7 +839,7 @@ fn run_inner(a: &BenchArgs) -> Result<(), String> {
         write(p, &md)?;
     }
     print_summary(&rep);
-    eprintln!(
+    shared::say!(
         "hilo bench: done in {:.0} s: {}/report.md, {}/bench.json, {}/hlog/",
         rep.meta.wall_s,
         dir.display(),

@@ -31,7 +31,7 @@ where
     let code = match body(cli) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("{role}: error: {e}");
+            shared::say!("{role}: error: {e}");
             e.exit_code()
         }
     };

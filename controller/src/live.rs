@@ -119,7 +119,7 @@ where
         let sc = cli.live.common.load_scenario()?;
         signals::install();
         if cli.live.resume {
-            eprintln!("{name}: --resume: estimates are the law's own business here; ignored");
+            shared::say!("{name}: --resume: estimates are the law's own business here; ignored");
         }
         let (model, law) = factory(&sc, &cli.user).map_err(|e| HiloError::LawBuild {
             role: name,
@@ -136,19 +136,19 @@ pub fn run(args: &LiveArgs) -> Result<()> {
         let np = n_params(&sc);
         match (last_published_estimate(&args.common.session)?, sc.controller.adaptation_mut()) {
             (Some(th), Some(ad)) if th.len() == np => {
-                eprintln!("controller: resuming from the last published estimate ({} parameters)", th.len());
+                shared::say!("controller: resuming from the last published estimate ({} parameters)", th.len());
                 ad.theta_hat0 = shared::scenario::ThetaHat0::Values(th);
             }
-            (Some(th), Some(_)) => eprintln!(
+            (Some(th), Some(_)) => shared::say!(
                 "controller: --resume: the published estimate has {} parameters, this robot {}; starting from the scenario's",
                 th.len(),
                 np
             ),
-            (None, Some(_)) => eprintln!(
+            (None, Some(_)) => shared::say!(
                 "controller: --resume: no estimate published in session `{}`; starting from the scenario's",
                 args.common.session
             ),
-            (_, None) => eprintln!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind().as_str()),
+            (_, None) => shared::say!("controller: --resume: `{}` has no estimates; ignored", sc.controller.kind().as_str()),
         }
     }
     let opts = BuildOptions {
@@ -264,7 +264,7 @@ impl Hybrid {
     /// One line: how much of `cpu_pct` (over `wall_ns`) was the wait's spin.
     fn print_spent(&self, cpu_pct: f64, wall_ns: u64) {
         let sp = &self.spent;
-        eprintln!(
+        shared::say!(
             "controller: cpu {cpu_pct:.1} % of a core: state spin {:.1} % ({} waits blocked, {} woke after the state, margin now {} µs), rest {:.1} %",
             shared::cpu::pct_of(sp.spin_ns, wall_ns),
             sp.blocked,
@@ -475,7 +475,7 @@ fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
     let sess = Session::join(&common.session, "controller")?;
     let ports = open_ports(&sess, common, sc)?;
     shared::realtime::apply("controller", common.cpu, common.fifo, common.mlock);
-    eprintln!(
+    shared::say!(
         "controller: session `{}`, {} on {}, waiting for the plant",
         sess.name,
         p.law_name(),
@@ -817,14 +817,14 @@ impl<P: Served> Controller<P> {
                 Next::PlantGone => {
                     let secs = PLANT_SILENT_NS / 1_000_000_000;
                     if !args.wait_for_plant {
-                        eprintln!("controller: the plant is gone (no state for {secs} s, no live plant node); exiting");
+                        shared::say!("controller: the plant is gone (no state for {secs} s, no live plant node); exiting");
                         return Err(WireError::PeerGone {
                             session: self.sess.name.clone(),
                             role: "plant",
                         }
                         .into());
                     }
-                    eprintln!("controller: the plant is gone (no state for {secs} s, no live plant node); waiting for a new one");
+                    shared::say!("controller: the plant is gone (no state for {secs} s, no live plant node); waiting for a new one");
                     last_rx = 0;
                     self.cycle.plant_gone();
                     continue;
@@ -838,7 +838,7 @@ impl<P: Served> Controller<P> {
                 Event::Resend(t) => self.send_torque(&t)?,
                 Event::NewRun { previous } => {
                     if previous.is_some() {
-                        eprintln!("controller: a new plant run started; following it");
+                        shared::say!("controller: a new plant run started; following it");
                     }
                     self.check_joints(&s)?;
                     self.begin_run(&s);
@@ -896,7 +896,7 @@ impl<P: Served> Controller<P> {
                 // the plant rejects and covers with its fallback (silence would stall
                 // a lockstep plant, which waits for every answer).
                 if self.update_errors == 0 {
-                    eprintln!(
+                    shared::say!(
                         "controller: no torque for state {} (t = {:.3} s): {e}; the plant's fallback takes over",
                         s.seq, s.t_sim
                     );
@@ -995,7 +995,7 @@ impl<P: Served> Controller<P> {
     }
 
     fn write_report(&self, report: &ControllerReport, args: &LiveArgs) -> Result<()> {
-        eprintln!(
+        shared::say!(
             "controller: done: {} cycles, compute p50 {} p99 {}, joint RMS error {:.3e} rad over the last {:.1} s",
             self.cycles,
             shared::histogram::fmt_ns(report.compute_ns.p50),

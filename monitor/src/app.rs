@@ -128,7 +128,7 @@ fn run_session(args: &MonitorArgs) -> Result<()> {
     signals::install();
     // Before any other thread starts, so they all inherit it.
     if let Err(e) = shared::realtime::set_nice(args.nice) {
-        eprintln!("monitor: warning: {e}");
+        shared::say!("monitor: warning: {e}");
     }
     let comment = format!(
         "hilo monitor, session `{}`, scenario `{}`",
@@ -149,7 +149,7 @@ fn run_session(args: &MonitorArgs) -> Result<()> {
     let recording = live.recording();
     let mut report = live.finish()?;
     report.cpu_pct = cpu.pct();
-    eprintln!(
+    shared::say!(
         "monitor: done: {} states, {} torques, {} telemetry received, {} lost{}",
         report.states_received,
         report.torques_received,

@@ -73,14 +73,14 @@ where
         None => crate::app::run(&cli.args),
         Some(Cmd::Export { file, csv }) => crate::export::export_csv(file, csv).map(|files| {
             for f in files {
-                eprintln!("monitor: wrote {}", f.display());
+                shared::say!("monitor: wrote {}", f.display());
             }
         }),
         Some(Cmd::Info { file }) => crate::meta::info(file).map(|s| print!("{s}")),
         Some(Cmd::Plot { file, out, compare }) => {
             crate::plot::plot_recording(file, out, compare.as_deref()).map(|files| {
                 for f in files {
-                    eprintln!("monitor: wrote {}", f.display());
+                    shared::say!("monitor: wrote {}", f.display());
                 }
             })
         }

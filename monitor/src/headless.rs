@@ -33,7 +33,7 @@ pub fn watch(live: &mut Live, args: &MonitorArgs) -> Result<()> {
         if now >= next_line {
             next_line = now + interval_ns;
             if !args.quiet {
-                eprintln!("{}", status_line(&live.model, now));
+                shared::say!("{}", status_line(&live.model, now));
             }
         }
         std::thread::sleep(live.poll_period());
@@ -65,7 +65,7 @@ impl PeerWatch {
             return false;
         }
         self.plant_reported = true;
-        eprintln!(
+        shared::say!(
             "monitor: the plant is gone (no state for {} s, no live plant node)",
             SILENT_NS / 1_000_000_000
         );
@@ -77,12 +77,12 @@ impl PeerWatch {
             && !m.finished
             && now.saturating_sub(m.last_torque_rx) > SILENT_NS;
         if silent && !self.controller_reported {
-            eprintln!(
+            shared::say!(
                 "monitor: no torque from a controller for {} s (controller gone or stuck)",
                 SILENT_NS / 1_000_000_000
             );
         } else if !silent && self.controller_reported {
-            eprintln!("monitor: a controller answers again");
+            shared::say!("monitor: a controller answers again");
         }
         self.controller_reported = silent;
     }

@@ -151,7 +151,7 @@ impl Live {
         let fox = match &out.foxglove {
             Some((addr, sc)) => {
                 let view = FoxgloveView::start(*addr, sc)?;
-                eprintln!(
+                shared::say!(
                     "monitor: Foxglove live view on ws://{}:{} (Foxglove app → Open connection)",
                     addr.ip(),
                     view.port()

@@ -173,10 +173,10 @@ pub fn draw_all(runs: &Path, out: &Path) -> Result<(Vec<String>, Vec<String>)> {
 pub fn run(runs: &Path, out: &Path) -> Result<()> {
     let (written, skipped) = draw_all(runs, out)?;
     for w in &written {
-        eprintln!("monitor: wrote {}", out.join(w).display());
+        shared::say!("monitor: wrote {}", out.join(w).display());
     }
     for s in &skipped {
-        eprintln!("monitor: skipped {s}");
+        shared::say!("monitor: skipped {s}");
     }
     if written.is_empty() {
         return Err(HiloError::Usage(format!(

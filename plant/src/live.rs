@@ -332,7 +332,7 @@ impl<'a, P: Physics> Plant<'a, P> {
 
     fn announce(&self) {
         let p = &self.plan;
-        eprintln!(
+        shared::say!(
             "plant: session `{}`, {} on {}, {}, {} Hz, {} cycles{}",
             self.sess.name,
             self.sc.name,
@@ -454,7 +454,7 @@ impl<'a, P: Physics> Plant<'a, P> {
             if self.cycle.should_resend(due, now, last_send) {
                 // No controller (yet, or any more): say so once, keep offering the state.
                 if !self.waiting_logged && now - first_send > WAITING_LOG_NS {
-                    eprintln!(
+                    shared::say!(
                         "plant: waiting for a controller in session `{}` …",
                         self.sess.name
                     );
@@ -536,7 +536,7 @@ impl<'a, P: Physics> Plant<'a, P> {
         }
         // Unbound only comes while the run is bound to another controller.
         let bound = self.cycle.bound_controller().unwrap_or_default();
-        eprintln!(
+        shared::say!(
             "plant: a second controller (id {}) answers beside controller {}, the one this run shook hands with; its torques are refused (unbound_torques)",
             t.controller_id, bound
         );
@@ -589,13 +589,13 @@ impl<'a, P: Physics> Plant<'a, P> {
             self.t0 = now_ns();
             self.w_prev = self.t0;
             if self.waiting_logged {
-                eprintln!("plant: controller attached");
+                shared::say!("plant: controller attached");
                 self.waiting_logged = false;
             }
         }
         match self.cycle.finish(now_ns()) {
-            Some(Liveness::Back) => eprintln!("plant: a controller answers again (cycle {seq})"),
-            Some(Liveness::Silent) => eprintln!(
+            Some(Liveness::Back) => shared::say!("plant: a controller answers again (cycle {seq})"),
+            Some(Liveness::Silent) => shared::say!(
                 "plant: no torque for {:.1} s: the controller is gone or stuck; fallback keeps the robot safe, a new controller may attach",
                 PlantTiming::default().silent_ns as f64 * 1e-9
             ),
@@ -618,7 +618,7 @@ impl<'a, P: Physics> Plant<'a, P> {
                         expected: n,
                         got: t.n(),
                     };
-                    eprintln!("plant: {e}; the torque is refused");
+                    shared::say!("plant: {e}; the torque is refused");
                     self.bad_joints_logged = true;
                 }
                 Err(Fault::NonFinite)
@@ -653,14 +653,14 @@ impl<'a, P: Physics> Plant<'a, P> {
         if fallback {
             self.c.fallback += 1;
             if !self.in_fallback_logged {
-                eprintln!(
+                shared::say!(
                     "plant: fallback at cycle {seq} ({:?}): holding last good torque, then safe torque",
                     input.err()
                 );
                 self.in_fallback_logged = true;
             }
         } else if self.in_fallback_logged {
-            eprintln!("plant: fallback ended at cycle {seq}: controller torque valid again");
+            shared::say!("plant: fallback ended at cycle {seq}: controller torque valid again");
             self.in_fallback_logged = false;
         }
     }
@@ -705,7 +705,7 @@ impl<'a, P: Physics> Plant<'a, P> {
             pct(sp.answer_spin_ns),
             pct(tap.cpu_ns),
         );
-        eprintln!(
+        shared::say!(
             "plant: cpu {cpu_pct:.1} % of a core: tick spin {tick:.1} % ({} late ticks, margin now {} µs), answer spin {answer:.1} % ({} waits blocked), tap {tap_pct:.1} %, rest {:.1} %",
             sp.late_ticks,
             self.margin.margin_ns() / 1000,
@@ -758,7 +758,7 @@ impl<'a, P: Physics> Plant<'a, P> {
     /// The closing line, the histogram log and the JSON report.
     fn write_outputs(&self, report: &PlantReport, args: &LiveArgs) -> Result<()> {
         let c = &self.c;
-        eprintln!(
+        shared::say!(
             "plant: done: {} cycles, {} answered, {} deadline misses, {} fallback, {} rejected, {} stalls; round trip p50 {} p99 {}",
             c.cycles,
             c.answered,
@@ -799,7 +799,7 @@ impl<'a, P: Physics> Plant<'a, P> {
             ("period_jitter", &h.jitter, d),
         ];
         if let Err(e) = shared::histlog::write_interval_log(path, &comment, &hists) {
-            eprintln!("plant: warning: {}: {e}", path.display());
+            shared::say!("plant: warning: {}: {e}", path.display());
         }
     }
 }

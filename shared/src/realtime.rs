@@ -84,21 +84,21 @@ pub fn no_timer_slack() -> Result<(), String> {
 /// always [`no_timer_slack`] (the loop roles call this on their loop thread).
 pub fn apply(role: &str, cpu: Option<usize>, fifo: Option<i32>, mlock: bool) {
     if let Err(e) = no_timer_slack() {
-        eprintln!("{role}: warning: {e}");
+        crate::say!("{role}: warning: {e}");
     }
     if let Some(c) = cpu {
         if let Err(e) = pin_to_cpu(c) {
-            eprintln!("{role}: warning: {e}");
+            crate::say!("{role}: warning: {e}");
         }
     }
     if let Some(p) = fifo {
         if let Err(e) = set_fifo(p) {
-            eprintln!("{role}: warning: {e}");
+            crate::say!("{role}: warning: {e}");
         }
     }
     if mlock {
         if let Err(e) = lock_memory() {
-            eprintln!("{role}: warning: {e}");
+            crate::say!("{role}: warning: {e}");
         }
     }
 }

@@ -52,7 +52,7 @@ pub fn run(args: &ReplayArgs) -> i32 {
     match run_inner(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("hilo replay: error: {e}");
+            shared::say!("hilo replay: error: {e}");
             e.exit_code()
         }
     }
@@ -87,7 +87,7 @@ fn run_inner(args: &ReplayArgs) -> Result<i32, ReplayError> {
     if let Some(p) = &args.out {
         compare::write_diff(p, &input, &fed, &report)
             .map_err(|e| ReplayError::Runtime(format!("{}: {e}", p.display())))?;
-        eprintln!("hilo replay: wrote {}", p.display());
+        shared::say!("hilo replay: wrote {}", p.display());
     }
     if let Some(gap) = input.gap {
         return Err(gap);

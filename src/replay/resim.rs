@@ -98,7 +98,7 @@ pub fn run(args: &ResimArgs) -> i32 {
     match run_inner(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("hilo resim: error: {e}");
+            shared::say!("hilo resim: error: {e}");
             e.exit_code()
         }
     }

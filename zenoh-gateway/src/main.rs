@@ -29,14 +29,14 @@ fn main() {
         Command::Loop(a) => match hilo_zenoh::gateway::run::run(a) {
             Ok(()) => 0,
             Err(e) => {
-                eprintln!("hilo-zenoh loop: {e}");
+                shared::say!("hilo-zenoh loop: {e}");
                 e.exit_code()
             }
         },
         Command::Feed(f) => match hilo_zenoh::feed::run(f) {
             Ok(()) => 0,
             Err(e) => {
-                eprintln!("hilo-zenoh feed: {e}");
+                shared::say!("hilo-zenoh feed: {e}");
                 1
             }
         },

@@ -95,7 +95,7 @@ impl Local {
             _ => Ok(()),
         };
         if let Err(e) = r {
-            eprintln!("hilo-zenoh: dropped a frame on `{key}`: {e}");
+            shared::say!("hilo-zenoh: dropped a frame on `{key}`: {e}");
         }
     }
 
@@ -172,7 +172,7 @@ pub fn run(args: &MirrorArgs) -> Result<(), FeedError> {
         }
     }
     if let Err(e) = shared::realtime::set_nice(args.nice) {
-        eprintln!("hilo-zenoh: warning: {e}");
+        shared::say!("hilo-zenoh: warning: {e}");
     }
     let mut local = Local::open(&args.session)?;
     let z = endpoint::open(&Link::Connect(args.connect.clone()))?;

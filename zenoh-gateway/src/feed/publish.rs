@@ -133,7 +133,7 @@ pub fn run(args: &PublishArgs) -> Result<(), FeedError> {
     }
     // Before Zenoh starts its threads, so they all inherit it.
     if let Err(e) = shared::realtime::set_nice(args.nice) {
-        eprintln!("hilo-zenoh: warning: {e}");
+        shared::say!("hilo-zenoh: warning: {e}");
     }
     let ports = Ports::open(&args.session)?;
     let z = endpoint::open(&Link::Listen(args.listen.clone()))?;
@@ -153,7 +153,7 @@ pub fn run(args: &PublishArgs) -> Result<(), FeedError> {
         .wait()
         .map_err(|e| FeedError::declare("liveliness token", &alive, e))?;
     process::ready(args.ready_file.as_deref())?;
-    eprintln!(
+    shared::say!(
         "hilo-zenoh: publishing session `{name}`'s monitor feed on {}",
         args.listen.join(", ")
     );

@@ -36,9 +36,10 @@ impl<T: Pod> Channel<T> {
     fn refuse(&mut self, e: frame::FrameError) {
         self.refused += 1;
         if !self.logged {
-            eprintln!(
+            shared::say!(
                 "{}: `{}` from Zenoh refused: {e} (counted; further ones silently)",
-                self.who, self.leaf
+                self.who,
+                self.leaf
             );
             self.logged = true;
         }

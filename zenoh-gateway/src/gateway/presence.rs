@@ -65,11 +65,11 @@ pub fn run(
                     Session::join(session, remote.as_str())
                         .map_err(|e| GatewayError::Wire(e.to_string()))?,
                 );
-                eprintln!("{who}: link up, the {} side is there", remote.as_str());
+                shared::say!("{who}: link up, the {} side is there", remote.as_str());
             }
             (true, true) => {
                 node = None;
-                eprintln!("{who}: link down, the {} side is gone", remote.as_str());
+                shared::say!("{who}: link down, the {} side is gone", remote.as_str());
             }
             _ => {}
         }

@@ -35,7 +35,7 @@ pub fn run(args: &LoopArgs) -> Result<(), GatewayError> {
     signals::install();
     let zlink = args.zenoh_link();
     let z = Arc::new(endpoint::open(&zlink)?);
-    eprintln!(
+    shared::say!(
         "{who}: local session `{}`, link `{link}`, {zlink:?}",
         args.session
     );
@@ -140,7 +140,7 @@ fn in_loop(
     }
     for c in &chans {
         if c.refused() > 0 {
-            eprintln!(
+            shared::say!(
                 "{who}: {} `{}` frame(s) refused in all",
                 c.refused(),
                 c.leaf()
