@@ -7,6 +7,9 @@
 /// `eprintln!`, written at once. Use it for every line a role prints.
 #[macro_export]
 macro_rules! say {
+    () => {
+        $crate::say!("")
+    };
     ($($arg:tt)*) => {{
         use ::std::io::Write as _;
         let mut line = ::std::format!($($arg)*);
