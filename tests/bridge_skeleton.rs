@@ -37,6 +37,9 @@ fn the_skeleton_runs_1000_lockstep_cycles_against_hilo_controller_with_none_lost
         kill_group(pgid);
     }
     let out = ctl.wait_with_output().unwrap();
+    // The skeleton (hilo-wire only) does not remove the session's management file
+    // when it is the last to leave, as hilo's roles do: the test does.
+    remove_session_files(&s);
     let err = String::from_utf8_lossy(&out.stderr);
     let r = report.unwrap_or_else(|e| panic!("bridge: {e}\ncontroller: {err}"));
     assert_eq!(r.cycles, 1000, "{r:?}");
