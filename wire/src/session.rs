@@ -238,7 +238,7 @@ impl Session {
                     .enable_safe_overflow(true)
                     .open_or_create()
             },
-            pubsub_race,
+            pubsub_retry,
         );
         match result {
             Ok(f) => Ok(f),
@@ -278,7 +278,7 @@ impl Session {
                     .max_nodes(MAX_NODES)
                     .open_or_create()
             },
-            event_race,
+            event_retry,
         )
         .map_err(|source| WireError::Event {
             service: name,
@@ -409,18 +409,35 @@ pub fn listener(svc: &EventSvc, name: &str) -> Result<Listen> {
 /// and on a loaded machine the creator may be preempted (or stopped) halfway.
 const CREATION_RACE_NS: u64 = 2_000_000_000;
 
-/// `attempt` until it succeeds: a creation race (`race`) is waited out for up to
-/// [`CREATION_RACE_NS`], any other error gets three attempts in all (as before).
+/// What an open-or-create error calls for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Retry {
+    /// Another process is creating or removing the service right now: wait it out.
+    Race,
+    /// Anything else that may pass: two more tries, 20 ms apart.
+    Brief,
+    /// It will not pass (a different message type): report it at once.
+    Never,
+}
+
+/// `attempt` until it succeeds or `kind` says stop: a [`Retry::Race`] is waited out
+/// for up to [`CREATION_RACE_NS`], a [`Retry::Brief`] error gets three attempts in all.
 fn retry_creation_race<F, E>(
     mut attempt: impl FnMut() -> std::result::Result<F, E>,
-    race: fn(&E) -> bool,
+    kind: fn(&E) -> Retry,
 ) -> std::result::Result<F, E> {
     let until = crate::now_ns() + CREATION_RACE_NS;
     let mut attempts = 0;
     loop {
         attempts += 1;
         match attempt() {
-            Err(e) if attempts < 3 || (race(&e) && crate::now_ns() < until) => {
+            Err(e)
+                if match kind(&e) {
+                    Retry::Race => attempts < 3 || crate::now_ns() < until,
+                    Retry::Brief => attempts < 3,
+                    Retry::Never => false,
+                } =>
+            {
                 std::thread::sleep(Duration::from_millis(20));
             }
             r => return r,
@@ -428,32 +445,33 @@ fn retry_creation_race<F, E>(
     }
 }
 
-/// Another process is creating or removing the service right now.
-fn pubsub_race(e: &PublishSubscribeOpenOrCreateError) -> bool {
+fn pubsub_retry(e: &PublishSubscribeOpenOrCreateError) -> Retry {
     use PublishSubscribeCreateError as C;
     use PublishSubscribeOpenError as O;
     use PublishSubscribeOpenOrCreateError as E;
-    matches!(
-        e,
+    match e {
         E::SystemInFlux
-            | E::PublishSubscribeOpenError(
-                O::HangsInCreation | O::DoesNotExist | O::IsMarkedForDestruction
-            )
-            | E::PublishSubscribeCreateError(C::IsBeingCreatedByAnotherInstance | C::AlreadyExists)
-    )
+        | E::PublishSubscribeOpenError(
+            O::HangsInCreation | O::DoesNotExist | O::IsMarkedForDestruction,
+        )
+        | E::PublishSubscribeCreateError(C::IsBeingCreatedByAnotherInstance | C::AlreadyExists) => {
+            Retry::Race
+        }
+        E::PublishSubscribeOpenError(O::IncompatibleTypes) => Retry::Never,
+        _ => Retry::Brief,
+    }
 }
 
-/// Another process is creating or removing the service right now.
-fn event_race(e: &EventOpenOrCreateError) -> bool {
+fn event_retry(e: &EventOpenOrCreateError) -> Retry {
     use EventCreateError as C;
     use EventOpenError as O;
     use EventOpenOrCreateError as E;
-    matches!(
-        e,
+    match e {
         E::SystemInFlux
-            | E::EventOpenError(O::HangsInCreation | O::DoesNotExist | O::IsMarkedForDestruction)
-            | E::EventCreateError(C::IsBeingCreatedByAnotherInstance | C::AlreadyExists)
-    )
+        | E::EventOpenError(O::HangsInCreation | O::DoesNotExist | O::IsMarkedForDestruction)
+        | E::EventCreateError(C::IsBeingCreatedByAnotherInstance | C::AlreadyExists) => Retry::Race,
+        _ => Retry::Brief,
+    }
 }
 
 /// Publish `msg`'s valid part (header and n entries, [`ValidPart`]) written straight
@@ -489,6 +507,35 @@ pub fn send<T: std::fmt::Debug + ZeroCopySend + Copy>(p: &Pub<T>, msg: T) -> Res
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `retry_creation_race` with errors `errs` (then success): the result and attempts.
+    fn attempts_for(errs: &[Retry]) -> (std::result::Result<(), Retry>, usize) {
+        let mut n = 0;
+        let r = retry_creation_race(
+            || {
+                n += 1;
+                match errs.get(n - 1) {
+                    Some(&e) => Err(e),
+                    None => Ok(()),
+                }
+            },
+            |e: &Retry| *e,
+        );
+        (r, n)
+    }
+
+    #[test]
+    fn a_creation_race_is_waited_out_other_errors_get_three_tries_a_type_clash_one() {
+        // Six racing attempts (100 ms) are waited out: under the 2 s bound.
+        assert_eq!(attempts_for(&[Retry::Race; 6]), (Ok(()), 7));
+        assert_eq!(attempts_for(&[Retry::Brief; 2]), (Ok(()), 3));
+        assert_eq!(attempts_for(&[Retry::Brief; 3]), (Err(Retry::Brief), 3));
+        assert_eq!(attempts_for(&[Retry::Never]), (Err(Retry::Never), 1));
+        let t = std::time::Instant::now();
+        let (r, n) = attempts_for(&[Retry::Race; 1000]);
+        assert_eq!(r, Err(Retry::Race));
+        assert!(n < 1000 && t.elapsed() >= Duration::from_nanos(CREATION_RACE_NS));
+    }
 
     #[test]
     fn session_names_are_validated() {
