@@ -12,10 +12,8 @@ mod common;
 use common::*;
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 const CYCLES: u64 = 2000;
@@ -27,22 +25,6 @@ fn param(args: &[&str]) -> Output {
         .stdin(Stdio::null())
         .output()
         .expect("start hilo param")
-}
-
-/// The child's stderr as it comes, read by a thread of its own (so the pipe never
-/// fills and blocks the run).
-fn collect_stderr(child: &mut std::process::Child) -> Arc<Mutex<String>> {
-    let log = Arc::new(Mutex::new(String::new()));
-    let stderr = child.stderr.take().expect("stderr piped");
-    let sink = log.clone();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            let mut l = sink.lock().unwrap();
-            l.push_str(&line);
-            l.push('\n');
-        }
-    });
-    log
 }
 
 /// `hilo run` of the built-in fl-pd scenario, lockstep, recorded.
@@ -158,13 +140,11 @@ fn kp_changed_mid_run_takes_effect_at_the_acknowledged_cycle() {
 
     let mut child = spawn(&run_args(&tuned_s, tuned_rec.to_str().unwrap()));
     let pgid = child.id();
-    let log = collect_stderr(&mut child);
+    let log = StderrLines::collect(&mut child);
     // Paused only once it announced its run, i.e. after it created its services: a
     // plant stopped in the middle of creating one leaves the controller facing a
     // service that "hangs in creation", and the controller gives up on it.
-    wait_until("the plant's announcement", Duration::from_secs(20), || {
-        log.lock().unwrap().contains("plant: session `")
-    });
+    log.wait_for("plant: session `", Duration::from_secs(20));
     let mut plant = None;
     wait_until("the plant", Duration::from_secs(20), || {
         plant = plant_of(child.id());
@@ -271,7 +251,7 @@ fn kp_changed_mid_run_takes_effect_at_the_acknowledged_cycle() {
         kill_group(pgid);
     }
     let _ = child.wait_with_output().unwrap();
-    assert!(status.success(), "{status}: {}", log.lock().unwrap());
+    assert!(status.success(), "{status}: {}", log.text());
     remove_session_files(&tuned_s);
 
     let (base_tau, _) = read_recording(&base_rec);

@@ -6,10 +6,8 @@
 mod common;
 use common::*;
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 fn gateway_bin() -> PathBuf {
@@ -124,7 +122,7 @@ fn a_1khz_paced_run_across_zenoh_passes_the_tracking_bound() {
 /// A child whose stderr lines are collected as they come.
 struct Watched {
     child: Child,
-    lines: Arc<Mutex<Vec<String>>>,
+    lines: StderrLines,
 }
 
 impl Watched {
@@ -136,32 +134,17 @@ impl Watched {
             .process_group(0)
             .spawn()
             .expect("start");
-        let lines = Arc::new(Mutex::new(Vec::new()));
-        let err = child.stderr.take().unwrap();
-        let sink = lines.clone();
-        std::thread::spawn(move || {
-            for l in BufReader::new(err).lines().map_while(|l| l.ok()) {
-                sink.lock().unwrap().push(l);
-            }
-        });
+        let lines = StderrLines::collect(&mut child);
         Watched { child, lines }
     }
     fn has(&self, text: &str) -> bool {
-        self.lines.lock().unwrap().iter().any(|l| l.contains(text))
+        self.lines.has(text)
     }
     fn text(&self) -> String {
-        self.lines.lock().unwrap().join("\n")
+        self.lines.text()
     }
     fn wait_for(&self, text: &str, limit: Duration) {
-        let t = Instant::now();
-        while !self.has(text) {
-            assert!(
-                t.elapsed() < limit,
-                "no `{text}` within {limit:?}:\n{}",
-                self.text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        self.lines.wait_for(text, limit)
     }
     fn kill(&mut self) {
         kill_group(self.child.id());

@@ -1,9 +1,11 @@
 //! Helpers for integration tests that start real hilo processes.
 #![allow(dead_code)]
 
+use std::io::{BufRead, BufReader};
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 pub fn hilo() -> &'static str {
@@ -213,5 +215,42 @@ pub fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
     while !f() {
         assert!(t.elapsed() < timeout, "timed out waiting for {what}");
         std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// A child's stderr lines as they come, read by a thread of their own (so the pipe
+/// never fills and blocks the child).
+pub struct StderrLines(Arc<Mutex<Vec<String>>>);
+
+impl StderrLines {
+    /// Take `child`'s piped stderr.
+    pub fn collect(child: &mut Child) -> StderrLines {
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let err = child.stderr.take().expect("stderr piped");
+        let sink = lines.clone();
+        std::thread::spawn(move || {
+            for l in BufReader::new(err).lines().map_while(|l| l.ok()) {
+                sink.lock().unwrap().push(l);
+            }
+        });
+        StderrLines(lines)
+    }
+    pub fn has(&self, text: &str) -> bool {
+        self.0.lock().unwrap().iter().any(|l| l.contains(text))
+    }
+    pub fn text(&self) -> String {
+        self.0.lock().unwrap().join("\n")
+    }
+    /// Until a line holds `text`; fails the test with what came after `limit`.
+    pub fn wait_for(&self, text: &str, limit: Duration) {
+        let t = Instant::now();
+        while !self.has(text) {
+            assert!(
+                t.elapsed() < limit,
+                "no `{text}` within {limit:?}:\n{}",
+                self.text()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
     }
 }
