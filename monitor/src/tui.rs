@@ -560,7 +560,7 @@ mod tests {
             assert!(s.contains(want), "missing `{want}` in\n{s}");
         }
         assert!(!s.contains("compact view"), "{s}");
-        shared::say!("{s}");
+        eprintln!("{s}");
     }
 
     #[test]

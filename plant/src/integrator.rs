@@ -116,7 +116,7 @@ mod tests {
         let pi = std::f64::consts::PI;
         let q0 = Vec4::new(pi / 8.0, pi / 10.0, pi / 11.0, pi / 8.0);
         let drift = energy_drift(&m, q0, Vec4::zeros(), 1e-4, 10.0);
-        shared::say!("planar4 energy drift over 10 s: {drift:e}");
+        eprintln!("planar4 energy drift over 10 s: {drift:e}");
         assert!(drift <= 1e-9, "drift {drift:e}");
     }
 
@@ -132,7 +132,7 @@ mod tests {
         let coarse = energy_drift(&m, q0, qd0, 4e-4, 2.0);
         let fine = energy_drift(&m, q0, qd0, 2e-4, 2.0);
         let ratio = coarse / fine;
-        shared::say!("energy error ratio for dt halved: {ratio}");
+        eprintln!("energy error ratio for dt halved: {ratio}");
         assert!((10.0..24.0).contains(&ratio), "ratio {ratio}");
     }
 
@@ -141,7 +141,7 @@ mod tests {
         let m = Quanser4::new(Quanser4Params::default());
         let q0 = Vec4::new(0.1, 0.4, -0.6, 0.2);
         let drift = energy_drift(&m, q0, Vec4::new(0.8, -0.5, 0.3, 1.0), 1e-4, 10.0);
-        shared::say!("quanser4 energy drift over 10 s: {drift:e}");
+        eprintln!("quanser4 energy drift over 10 s: {drift:e}");
         assert!(drift <= 1e-9, "drift {drift:e}");
     }
 

@@ -10,7 +10,8 @@
 //! subscriber each (controller, plant) and `telemetry` one (this thread) however many
 //! monitors attach; the hot loop pays one ring push per message (tens of ns), and the
 //! fan-out is paid once per batch of `MONITOR_BATCH` cycles, on another thread. The tap
-//! copies only what a message holds (its valid part), whatever the room for 16 joints.
+//! thread copies only what a message holds (its valid part) into the batches, whatever
+//! the room for 16 joints; the ring itself takes whole messages.
 //!
 //! The loop never waits for the tap: when the ring is full (the tap thread stalled for
 //! longer than the ring lasts) the message is dropped and counted, and the monitors see

@@ -4,7 +4,8 @@
 //! lines — a test waiting for "link up" once read "hilo-zenoh loop (plant side)plant:
 //! session …". A write of one line (< 4 KiB, PIPE_BUF) to a pipe is atomic.
 
-/// `eprintln!`, written at once. Use it for every line a role prints.
+/// `eprintln!`, written at once. Use it for every line a role prints; not in unit tests,
+/// whose `eprintln!` the test harness captures (this write goes past it).
 #[macro_export]
 macro_rules! say {
     () => {
