@@ -2,6 +2,7 @@
 settings every hilo process opens with (mirrors wire/src/session.rs: with other values
 ``open_or_create`` fails, because an opener may not ask for more than the creator set)."""
 
+import os
 import re
 import time
 
@@ -12,6 +13,12 @@ from . import messages as m
 # Service settings, identical to wire/src/session.rs.
 MAX_PUBLISHERS = 4
 MAX_SUBSCRIBERS = 24
+# The loop's own services (state, torque, telemetry): room for LOOP_SUBSCRIBERS
+# subscribers unless HILO_LOOP_SUBSCRIBERS says otherwise (every process of a session
+# needs the same value: whoever creates a service sets its room).
+LOOP_SUBSCRIBERS = 8
+LOOP_SUBSCRIBERS_ENV = "HILO_LOOP_SUBSCRIBERS"
+MAX_LOOP_SUBSCRIBERS = 64
 MAX_NODES = 48
 MONITOR_BUFFER = 1024
 TAP_TELEMETRY_BUFFER = 1024
@@ -22,17 +29,38 @@ EVENT_MAX_NOTIFIERS = 8
 EVENT_MAX_LISTENERS = 8
 PUBLISHER_MAX_LOANED_SAMPLES = 2
 
-# leaf -> (message type, history, max subscribers, subscriber max buffer)
+# leaf -> (message type, history, max subscribers, subscriber max buffer); None: the
+# loop's room (loop_subscribers()).
 PUBSUB = {
-    "state": (m.StateMsg, 0, MAX_SUBSCRIBERS, MONITOR_BUFFER),
-    "torque": (m.TorqueMsg, 0, MAX_SUBSCRIBERS, MONITOR_BUFFER),
-    "telemetry": (m.TelemetryMsg, 1, MAX_SUBSCRIBERS, TAP_TELEMETRY_BUFFER),
+    "state": (m.StateMsg, 0, None, MONITOR_BUFFER),
+    "torque": (m.TorqueMsg, 0, None, MONITOR_BUFFER),
+    "telemetry": (m.TelemetryMsg, 1, None, TAP_TELEMETRY_BUFFER),
     "plant_info": (m.PlantInfoMsg, 1, MAX_SUBSCRIBERS, LATCHED_BUFFER),
 }
 
 
 class HiloError(Exception):
     """One line: which session, service or type, and why."""
+
+
+def loop_subscribers():
+    """The loop's services' subscriber room: HILO_LOOP_SUBSCRIBERS if set, else 8."""
+    v = os.environ.get(LOOP_SUBSCRIBERS_ENV)
+    if v is None:
+        return LOOP_SUBSCRIBERS
+    try:
+        n = int(v.strip())
+    except ValueError:
+        n = 0
+    if not 1 <= n <= MAX_LOOP_SUBSCRIBERS:
+        raise HiloError(
+            f"environment variable {LOOP_SUBSCRIBERS_ENV}=`{v}`: expected a whole number from 1 to {MAX_LOOP_SUBSCRIBERS}"
+        )
+    return n
+
+
+def _max_subscribers(max_subs):
+    return loop_subscribers() if max_subs is None else max_subs
 
 
 def validate_session_name(name):
@@ -62,7 +90,7 @@ def constants():
         leaf: {
             "type_name": cls.type_name(),
             "max_publishers": MAX_PUBLISHERS,
-            "max_subscribers": max_subs,
+            "max_subscribers": _max_subscribers(max_subs),
             "max_nodes": MAX_NODES,
             "history_size": history,
             "subscriber_max_buffer_size": max_buf,
@@ -132,7 +160,7 @@ class Session:
                     self.node.service_builder(iox2.ServiceName.new(name))
                     .publish_subscribe(cls)
                     .max_publishers(MAX_PUBLISHERS)
-                    .max_subscribers(max_subs)
+                    .max_subscribers(_max_subscribers(max_subs))
                     .max_nodes(MAX_NODES)
                     .history_size(history)
                     .subscriber_max_buffer_size(max_buf)

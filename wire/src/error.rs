@@ -57,6 +57,28 @@ pub enum WireError {
         #[source]
         source: PublisherCreateError,
     },
+    /// Every subscriber place of a service is taken (`hint`: what gives more room).
+    #[error("service `{service}`: all its {max} subscriber places are taken{hint}")]
+    SubscribersFull {
+        service: String,
+        max: usize,
+        hint: String,
+    },
+    /// The service exists with room for fewer subscribers than this process asks for.
+    #[error(
+        "service `{service}`: the session created it with room for fewer than the {asked} \
+         subscribers this process asks for: start every process of the session with the same \
+         {env} (or none)",
+        env = crate::session::LOOP_SUBSCRIBERS_ENV
+    )]
+    SubscriberRoom { service: String, asked: usize },
+    /// An environment variable hilo reads holds a value it cannot use.
+    #[error("environment variable {var}=`{value}`: {reason}")]
+    Env {
+        var: &'static str,
+        value: String,
+        reason: String,
+    },
     #[error("service `{service}`: cannot create subscriber: {source}")]
     Subscriber {
         service: String,
@@ -113,7 +135,10 @@ pub enum WireError {
 impl WireError {
     /// True for errors in what the user gave (names), as opposed to the system refusing.
     pub fn is_usage(&self) -> bool {
-        matches!(self, WireError::SessionName { .. } | WireError::Name { .. })
+        matches!(
+            self,
+            WireError::SessionName { .. } | WireError::Name { .. } | WireError::Env { .. }
+        )
     }
     /// Process exit code: 2 for bad input, 1 for runtime failures.
     pub fn exit_code(&self) -> i32 {

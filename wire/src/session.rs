@@ -10,7 +10,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
@@ -44,8 +44,51 @@ pub const MAX_PARAM_CLIENTS: usize = 8;
 /// Queue depth a monitor may ask for on every pub-sub service. The loop never waits
 /// for it: queues overflow safely (oldest sample dropped), gaps show in the seq.
 pub const MONITOR_BUFFER: usize = 1024;
-/// Enough subscribers for the controller plus 16 monitors plus a spare.
+/// Subscribers the rarely sent services (`plant_info`, `estimate`, `stats`) have room
+/// for: the controller plus 16 monitors plus a spare.
 pub const MAX_SUBSCRIBERS: usize = 24;
+/// Subscribers the loop's own services (`state`, `torque`, `telemetry`) have room for by
+/// default: the controller, a restarted controller beside its dead predecessor's port,
+/// a Zenoh gateway, and a few `--feed direct` monitors or observers. Monitors normally
+/// read the plant's tap (`monitor`, [`MONITOR_FEED_SUBSCRIBERS`]) instead.
+///
+/// Kept small because an iceoryx2 publisher holds one connection slot per possible
+/// subscriber and every send walks all of them (reclaiming returned samples, then
+/// delivering): with 24 slots on these three services the 4-joint spinning lockstep
+/// round trip was 5–7 % slower at p50 than with 8 (interleaved A/B, docs/performance.md).
+pub const LOOP_SUBSCRIBERS: usize = 8;
+/// Environment variable that sets the loop's services' subscriber room instead of
+/// [`LOOP_SUBSCRIBERS`] (1 to [`MAX_LOOP_SUBSCRIBERS`]). Whoever creates a service sets
+/// its room and a process may not ask for more than that, so every process of a session
+/// needs the same value: `hilo bench` sets it for its 16-direct-monitor cells.
+pub const LOOP_SUBSCRIBERS_ENV: &str = "HILO_LOOP_SUBSCRIBERS";
+/// The most [`LOOP_SUBSCRIBERS_ENV`] may ask for.
+pub const MAX_LOOP_SUBSCRIBERS: usize = 64;
+
+/// The loop's services' subscriber room: [`LOOP_SUBSCRIBERS_ENV`] if set, else
+/// [`LOOP_SUBSCRIBERS`].
+pub fn loop_subscribers() -> Result<usize> {
+    match std::env::var(LOOP_SUBSCRIBERS_ENV) {
+        Err(std::env::VarError::NotPresent) => Ok(LOOP_SUBSCRIBERS),
+        Err(std::env::VarError::NotUnicode(v)) => Err(bad_loop_subscribers(&v.to_string_lossy())),
+        Ok(v) => parse_loop_subscribers(&v),
+    }
+}
+
+fn parse_loop_subscribers(v: &str) -> Result<usize> {
+    match v.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_LOOP_SUBSCRIBERS).contains(&n) => Ok(n),
+        _ => Err(bad_loop_subscribers(v)),
+    }
+}
+
+fn bad_loop_subscribers(v: &str) -> WireError {
+    WireError::Env {
+        var: LOOP_SUBSCRIBERS_ENV,
+        value: v.to_string(),
+        reason: format!("expected a whole number from 1 to {MAX_LOOP_SUBSCRIBERS}"),
+    }
+}
 /// Batches a monitor may queue on `hilo/<session>/monitor`: 128 × 64 = 8192 cycles,
 /// 27 ms of a spinning lockstep loop, 8 s at 1 kHz — deep enough that a monitor need
 /// wake only every few ms (each wake-up of a monitor on a 2-core machine preempts a
@@ -160,6 +203,8 @@ pub struct Session {
     pub name: String,
     pub cfg: Config,
     pub node: Node<Svc>,
+    /// Subscriber room of `state`, `torque` and `telemetry` ([`loop_subscribers`]).
+    pub loop_subscribers: usize,
 }
 
 impl Session {
@@ -168,6 +213,7 @@ impl Session {
     pub fn join(session: &str, role: &str) -> Result<Session> {
         set_log_level_from_env_or(LogLevel::Error);
         let cfg = session_config(session)?;
+        let loop_subscribers = loop_subscribers()?;
         let cleaned = cleanup_dead_nodes(&cfg);
         if cleaned.dead_removed > 0 || cleaned.dead_failed > 0 {
             eprintln!(
@@ -198,6 +244,7 @@ impl Session {
         Ok(Session {
             name: session.to_string(),
             cfg,
+            loop_subscribers,
             node,
         })
     }
@@ -249,6 +296,12 @@ impl Session {
                 type_name,
                 size: std::mem::size_of::<T>(),
             }),
+            Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                PublishSubscribeOpenError::DoesNotSupportRequestedAmountOfSubscribers,
+            )) => Err(WireError::SubscriberRoom {
+                service: name,
+                asked: max_subscribers,
+            }),
             Err(source) => Err(WireError::PubSub {
                 service: name,
                 source,
@@ -286,15 +339,16 @@ impl Session {
         })
     }
 
+    /// Room for [`Session::loop_subscribers`] subscribers, like `torque` and `telemetry`.
     pub fn state(&self) -> Result<PubSub<StateMsg>> {
-        self.pubsub("state", 0)
+        self.pubsub_sized("state", 0, self.loop_subscribers, MONITOR_BUFFER)
     }
     pub fn torque(&self) -> Result<PubSub<TorqueMsg>> {
-        self.pubsub("torque", 0)
+        self.pubsub_sized("torque", 0, self.loop_subscribers, MONITOR_BUFFER)
     }
     /// History 1: a restarted controller (`--resume`) and late monitors get the last Θ̂.
     pub fn telemetry(&self) -> Result<PubSub<TelemetryMsg>> {
-        self.pubsub_sized("telemetry", 1, MAX_SUBSCRIBERS, TAP_TELEMETRY_BUFFER)
+        self.pubsub_sized("telemetry", 1, self.loop_subscribers, TAP_TELEMETRY_BUFFER)
     }
     /// Latched: history 1, so a late joiner gets the plant's description.
     pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
@@ -369,6 +423,19 @@ pub fn publisher<T: std::fmt::Debug + ZeroCopySend>(svc: &PubSub<T>, name: &str)
         })
 }
 
+/// What gives a full service more subscriber room: said for the loop's own services.
+fn room_hint(service: &str) -> String {
+    let leaf = service.rsplit('/').next().unwrap_or_default();
+    if !matches!(leaf, "state" | "torque" | "telemetry") {
+        return String::new();
+    }
+    format!(
+        "; state, torque and telemetry have room for {LOOP_SUBSCRIBERS} by default, more if every process \
+         of the session is started with {LOOP_SUBSCRIBERS_ENV}=N (monitors reading the plant's \
+         tap, the default feed, take none)"
+    )
+}
+
 /// Create a subscriber with the given queue depth, naming the service on failure.
 pub fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
     svc: &PubSub<T>,
@@ -378,9 +445,16 @@ pub fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
     svc.subscriber_builder()
         .buffer_size(buffer.clamp(1, svc.static_config().subscriber_max_buffer_size()))
         .create()
-        .map_err(|source| WireError::Subscriber {
-            service: name.to_string(),
-            source,
+        .map_err(|source| match source {
+            SubscriberCreateError::ExceedsMaxSupportedSubscribers => WireError::SubscribersFull {
+                service: name.to_string(),
+                max: svc.static_config().max_subscribers(),
+                hint: room_hint(name),
+            },
+            source => WireError::Subscriber {
+                service: name.to_string(),
+                source,
+            },
         })
 }
 
@@ -547,6 +621,32 @@ mod tests {
             assert!(e.is_usage());
             assert!(e.to_string().contains("invalid session name"), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn the_loop_subscriber_room_takes_1_to_64_and_names_the_variable_otherwise() {
+        assert_eq!(parse_loop_subscribers("1").unwrap(), 1);
+        assert_eq!(parse_loop_subscribers(" 24 ").unwrap(), 24);
+        assert_eq!(parse_loop_subscribers("64").unwrap(), MAX_LOOP_SUBSCRIBERS);
+        for bad in ["0", "65", "-3", "8.5", "", "many"] {
+            let e = parse_loop_subscribers(bad).unwrap_err();
+            assert!(
+                matches!(e, WireError::Env { .. }) && e.is_usage(),
+                "{bad}: {e}"
+            );
+            assert!(
+                e.to_string().contains("HILO_LOOP_SUBSCRIBERS=`"),
+                "{bad}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_full_loop_service_says_how_to_get_more_room_other_services_do_not() {
+        assert!(room_hint("hilo/s/state").contains(LOOP_SUBSCRIBERS_ENV));
+        assert!(room_hint("hilo/s/telemetry").contains(LOOP_SUBSCRIBERS_ENV));
+        assert_eq!(room_hint("hilo/s/monitor"), "");
+        assert_eq!(room_hint("hilo/s/plant_info"), "");
     }
 
     #[test]

@@ -3,7 +3,11 @@
 //! stub PD law answers with seven torques; the plant checks every value, seq and
 //! run id it gets back against what it sent.
 
+mod common;
+
 use std::time::{Duration, Instant};
+
+use common::{remove_session_files, session_name};
 
 use hilo_wire::cycle::{ControllerCycle, Event, PlantCycle, PlantTiming, Verdict};
 use hilo_wire::messages::{flags, StateMsg, TorqueMsg};
@@ -18,10 +22,6 @@ const DT: f64 = 1e-3;
 /// truncated entry shows.
 fn law(s: &StateMsg) -> [f64; N] {
     std::array::from_fn(|i| -(10.0 + i as f64) * s.q()[i] - 2.0 * s.qd()[i])
-}
-
-fn session_name() -> String {
-    format!("t-seven-{}-{}", std::process::id(), now_ns() % 100_000)
 }
 
 fn controller(name: String) {
@@ -57,7 +57,7 @@ fn controller(name: String) {
 
 #[test]
 fn seven_joint_states_out_seven_torques_back() {
-    let name = session_name();
+    let name = session_name("seven");
     let sess = Session::join(&name, "plant").unwrap();
     let n = |leaf: &str| session::service_name(&name, leaf);
     let sp = session::publisher(&sess.state().unwrap(), &n("state")).unwrap();
@@ -113,8 +113,6 @@ fn seven_joint_states_out_seven_torques_back() {
     s.flags = flags::FINAL;
     session::send(&sp, s).unwrap();
     ctl.join().expect("controller thread");
-    // Both nodes are gone once the ports and the session are dropped; iceoryx2 keeps
-    // the session's 16-byte management file, which nothing else of this test removes.
     drop((sp, ts, sess));
     remove_session_files(&name);
     // The stub PD law pulls every joint toward 0.
@@ -122,18 +120,4 @@ fn seven_joint_states_out_seven_torques_back() {
         q.iter().zip(1..).all(|(x, i)| x.abs() < 0.05 * i as f64),
         "{q:?}"
     );
-}
-
-/// Remove what the finished session left in /dev/shm (its management file).
-fn remove_session_files(name: &str) {
-    let prefix = format!("hilo_{name}_");
-    for e in std::fs::read_dir("/dev/shm")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        if e.file_name().to_string_lossy().starts_with(&prefix) {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
 }
