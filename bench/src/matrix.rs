@@ -215,7 +215,35 @@ pub(crate) use hilo_cli::supervise::{supervise, Proc};
 /// Start one bench process: stdout and stderr into `log`, in a process group of its
 /// own (stopping it stops all of it), dying with the bench.
 pub(crate) fn start(exe: &Path, args: &[String], log: &Path, name: &str) -> Result<Proc, String> {
-    Proc::start(&Spec::new(name, exe, args.to_vec()).log_to(log)).map_err(|e| e.to_string())
+    start_env(exe, args, log, name, &[])
+}
+
+/// [`start`] with environment variables set for the child.
+fn start_env(
+    exe: &Path,
+    args: &[String],
+    log: &Path,
+    name: &str,
+    env: &[(String, String)],
+) -> Result<Proc, String> {
+    let mut spec = Spec::new(name, exe, args.to_vec()).log_to(log);
+    spec.env = env.to_vec();
+    Proc::start(&spec).map_err(|e| e.to_string())
+}
+
+/// Subscriber room of the loop's services for a cell's processes: the loop's default,
+/// or room for the controller, the cell's monitors and a spare when the monitors
+/// subscribe to the loop's services themselves (all processes of a session need the
+/// same value).
+fn loop_room_env(spec: &CellSpec) -> Vec<(String, String)> {
+    let room = spec.monitors as usize + 2;
+    if !spec.direct_feed || room <= hilo_wire::session::LOOP_SUBSCRIBERS {
+        return Vec::new();
+    }
+    vec![(
+        hilo_wire::session::LOOP_SUBSCRIBERS_ENV.to_string(),
+        room.to_string(),
+    )]
 }
 
 /// The plant report's figures the bench uses. Read leniently: a diverged simulation
@@ -336,6 +364,7 @@ pub fn run_cell(
     let t0 = Instant::now();
     let mut procs: Vec<Proc> = Vec::new();
     let mut start_err = None;
+    let env = loop_room_env(spec);
     // Monitors first (they wait for the plant), then the controller, then the plant,
     // so the plant's handshake is short and every monitor sees the whole run.
     for m in 0..spec.monitors {
@@ -349,11 +378,12 @@ pub fn run_cell(
             "--report={}",
             tmp.join(format!("monitor{m}.json")).display()
         ));
-        match start(
+        match start_env(
             exe,
             &a,
             &logs.join(format!("{id}.monitor{m}.log")),
             &format!("monitor {m}"),
+            &env,
         ) {
             Ok(p) => procs.push(p),
             Err(e) => start_err = Some(e),
@@ -394,7 +424,7 @@ pub fn run_cell(
         ),
         ("plant", &plant, logs.join(format!("{id}.plant.log"))),
     ] {
-        match start(exe, args, &log, name) {
+        match start_env(exe, args, &log, name, &env) {
             Ok(p) => procs.push(p),
             Err(e) => start_err = Some(e),
         }
@@ -485,5 +515,35 @@ mod tests {
         assert_eq!(Mode::parse("1000"), Some(Mode::Paced(1000)));
         assert_eq!(Mode::parse("0"), None);
         assert_eq!(Mode::parse("fast"), None);
+    }
+
+    #[test]
+    fn direct_monitor_cells_give_the_loop_room_for_their_monitors_tap_cells_the_default() {
+        let cell = |monitors, direct_feed| CellSpec {
+            wait: WaitMode::Spin,
+            mode: Mode::Lockstep,
+            controller: Controller {
+                scenario: "scenarios/fl-pd.toml".into(),
+                name: "fl-pd".into(),
+                kind: "fl-pd".into(),
+                rate_hz: 1000.0,
+                joints: 4,
+            },
+            monitors,
+            rt: true,
+            seconds: 1.0,
+            cycles: 1000,
+            soak: false,
+            direct_feed,
+            pair: None,
+            zenoh: false,
+        };
+        let env = hilo_wire::session::LOOP_SUBSCRIBERS_ENV.to_string();
+        assert_eq!(
+            loop_room_env(&cell(16, true)),
+            vec![(env, "18".to_string())]
+        );
+        assert!(loop_room_env(&cell(16, false)).is_empty());
+        assert!(loop_room_env(&cell(1, true)).is_empty());
     }
 }
