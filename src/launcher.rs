@@ -527,7 +527,8 @@ pub fn run(args: &RunArgs) -> i32 {
 
 fn run_inner(args: &RunArgs) -> Result<i32> {
     let common = args.common();
-    // Validate everything before any process starts.
+    // Validate everything before any process starts (the roles read the environment too).
+    hilo_wire::session::loop_subscribers()?;
     let sc = common.load_scenario()?;
     sc.notes.iter().for_each(|n| shared::say!("{n}"));
     if args.no_monitor && (args.record.is_some() || args.hlog.is_some() || args.foxglove.is_some())

@@ -251,3 +251,30 @@ fn every_bad_input_is_one_line_naming_where_and_why_with_exit_code_2() {
         failures.join("\n")
     );
 }
+
+#[test]
+fn a_bad_loop_subscriber_room_is_one_line_with_exit_code_2_before_any_process_starts() {
+    for (args, value) in [
+        (&["run", "--headless", "--session=t-badroom"][..], "0"),
+        (&["run", "--headless", "--session=t-badroom"][..], "lots"),
+        (&["controller", "--session=t-badroom"][..], "65"),
+    ] {
+        let out = Command::new(hilo())
+            .args(args)
+            .env("HILO_LOOP_SUBSCRIBERS", value)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?} {value}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?} {value}: {err}");
+        assert!(
+            err.contains(&format!(
+                "HILO_LOOP_SUBSCRIBERS=`{value}`: expected a whole number"
+            )),
+            "{args:?} {value}: {err}"
+        );
+    }
+}

@@ -39,7 +39,9 @@ pub struct MonitorArgs {
     pub hlog: Option<PathBuf>,
     /// Where the loop's messages come from: `tap` (the plant's monitor feed, batched off
     /// the hot path: any number of monitors leave the loop alone) or `direct` (subscribe
-    /// to the loop's own services: each monitor costs every send ~70 ns; for comparisons).
+    /// to the loop's own services: each monitor costs every send ~70 ns; for comparisons;
+    /// they have room for 8 subscribers, more with HILO_LOOP_SUBSCRIBERS=N set for every
+    /// process of the session).
     #[arg(long, value_enum, default_value_t = Feed::Tap)]
     pub feed: Feed,
     /// Niceness (0–19). A monitor is an observer: when it competes with the loop's

@@ -51,7 +51,9 @@ pub enum Feed {
     #[default]
     Tap,
     /// Subscribe to the loop's `state`, `torque` and `telemetry` services themselves:
-    /// each such monitor costs every send of the loop ~70 ns (for comparisons).
+    /// each such monitor costs every send of the loop ~70 ns (for comparisons). They
+    /// have room for 8 subscribers, more if every process of the session sets
+    /// HILO_LOOP_SUBSCRIBERS.
     Direct,
 }
 
