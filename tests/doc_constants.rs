@@ -25,6 +25,14 @@ fn constants() -> Vec<(&'static str, f64)> {
             "MAX_SUBSCRIBERS",
             hilo_wire::session::MAX_SUBSCRIBERS as f64,
         ),
+        (
+            "LOOP_SUBSCRIBERS",
+            hilo_wire::session::LOOP_SUBSCRIBERS as f64,
+        ),
+        (
+            "MAX_LOOP_SUBSCRIBERS",
+            hilo_wire::session::MAX_LOOP_SUBSCRIBERS as f64,
+        ),
         ("MAX_PUBLISHERS", hilo_wire::session::MAX_PUBLISHERS as f64),
         ("MAX_TUNABLES", hilo_wire::params::MAX_TUNABLES as f64),
         ("RING_CAPACITY", plant::tap::RING_CAPACITY as f64),
