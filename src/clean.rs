@@ -102,13 +102,9 @@ fn clean_session(session: &str, verbose: bool) -> Result<(usize, usize, usize)> 
     });
     if alive == 0 {
         // Nobody left: the per-prefix management file iceoryx2 keeps can go too.
-        let prefix = format!("hilo_{session}_");
-        if let Ok(rd) = std::fs::read_dir("/dev/shm") {
-            for e in rd.flatten() {
-                let n = e.file_name().to_string_lossy().into_owned();
-                if n.starts_with(&prefix) && n.ends_with("global_mgmt") {
-                    let _ = std::fs::remove_file(e.path());
-                }
+        for p in hilo_wire::session::session_files(session) {
+            if p.to_string_lossy().ends_with("global_mgmt") {
+                let _ = std::fs::remove_file(p);
             }
         }
     }

@@ -4,24 +4,8 @@
 //! process of that prefix. A session's last process removes it, so a run that ends
 //! cleanly leaves nothing behind.
 
-use std::path::PathBuf;
-
+pub use hilo_wire::session::session_files;
 use hilo_wire::session::{cleanup_dead_nodes, session_config};
-
-/// Where iceoryx2 keeps shared memory.
-const SHM_DIR: &str = "/dev/shm";
-
-/// The files in /dev/shm that belong to `session` (any kind).
-pub fn session_files(session: &str) -> Vec<PathBuf> {
-    let prefix = format!("hilo_{session}_");
-    let Ok(rd) = std::fs::read_dir(SHM_DIR) else {
-        return Vec::new();
-    };
-    rd.flatten()
-        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .map(|e| e.path())
-        .collect()
-}
 
 /// Remove the session's management file if no live process of the session is left
 /// (dead ones are cleaned first). Returns true if the session is now gone from
@@ -92,7 +76,8 @@ mod tests {
     #[test]
     fn an_unused_session_is_removed_and_a_bad_name_is_left_alone() {
         let session = format!("t-leftovers-{}", std::process::id());
-        let f = PathBuf::from(SHM_DIR).join(format!("hilo_{session}_0123_iox2.global_mgmt"));
+        let prefix = hilo_wire::session::file_prefix(&session);
+        let f = std::path::PathBuf::from("/dev/shm").join(format!("{prefix}0123_iox2.global_mgmt"));
         std::fs::write(&f, [0u8; 16]).unwrap();
         assert!(remove_if_unused(&session));
         assert!(!f.exists());

@@ -250,16 +250,7 @@ pub fn feed(
 
 /// The private session is ours alone: remove what iceoryx2 keeps of it in /dev/shm
 /// (its management file), so replays leave nothing behind.
-pub(super) fn remove_session_files(session: &str) {
-    let prefix = format!("hilo_{session}_");
-    if let Ok(rd) = std::fs::read_dir("/dev/shm") {
-        for e in rd.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-}
+pub(super) use hilo_wire::session::remove_session_files;
 
 struct FedRun {
     fed: Fed,

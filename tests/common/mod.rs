@@ -162,33 +162,23 @@ pub fn describe(out: &Output) -> String {
 /// Files in /dev/shm of this session other than iceoryx2's per-prefix management
 /// file (a finished session removes it; `tests/leftovers.rs` checks that).
 pub fn session_shm_files(session: &str) -> Vec<String> {
-    let prefix = format!("hilo_{session}_");
-    std::fs::read_dir("/dev/shm")
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with(&prefix) && !n.ends_with("global_mgmt"))
-                .collect()
-        })
-        .unwrap_or_default()
+    hilo_wire::session::session_files(session)
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| !n.ends_with("global_mgmt"))
+        .collect()
 }
 
 /// Remove what a finished test session leaves (the management file).
 pub fn remove_session_files(session: &str) {
-    let prefix = format!("hilo_{session}_");
-    if let Ok(rd) = std::fs::read_dir("/dev/shm") {
-        for e in rd.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
+    hilo_wire::session::remove_session_files(session)
 }
 
 /// Everything of this session iceoryx2 keeps on the machine: its files in /dev/shm
 /// (management file included) and under iceoryx2's folder in /tmp.
 pub fn session_leftovers(session: &str) -> Vec<String> {
-    let prefix = format!("hilo_{session}_");
+    let prefix = hilo_wire::session::file_prefix(session);
     let mut out = Vec::new();
     let mut walk = vec![PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")];
     while let Some(dir) = walk.pop() {

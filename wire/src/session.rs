@@ -132,11 +132,39 @@ pub fn validate_session_name(name: &str) -> Result<()> {
     }
 }
 
+/// The iceoryx2 file prefix of one session: every file iceoryx2 keeps for it starts so.
+pub fn file_prefix(session: &str) -> String {
+    format!("hilo_{session}_")
+}
+
+/// Where iceoryx2 keeps shared memory.
+const SHM_DIR: &str = "/dev/shm";
+
+/// The files in /dev/shm that belong to `session` (any kind).
+pub fn session_files(session: &str) -> Vec<std::path::PathBuf> {
+    let prefix = file_prefix(session);
+    let Ok(rd) = std::fs::read_dir(SHM_DIR) else {
+        return Vec::new();
+    };
+    rd.flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .map(|e| e.path())
+        .collect()
+}
+
+/// Remove every file of `session` in /dev/shm. Only for a session nothing uses any
+/// more (a private one, or a test's): a live process's files would go too.
+pub fn remove_session_files(session: &str) {
+    for p in session_files(session) {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
 /// The iceoryx2 configuration of one session (its own file prefix).
 pub fn session_config(session: &str) -> Result<Config> {
     validate_session_name(session)?;
     let mut cfg = Config::default();
-    let prefix = format!("hilo_{session}_");
+    let prefix = file_prefix(session);
     cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| WireError::Name {
         session: session.to_string(),
         what: "file prefix",
