@@ -675,9 +675,13 @@ impl<'a, P: Physics> Plant<'a, P> {
         }
     }
 
-    /// The final state (tells controller and monitor the run is over) and last stats;
-    /// waits for the tap to publish what is left.
+    /// The last stats, then the final state (tells controller and monitor the run is
+    /// over); waits for the tap to publish what is left. Stats first: a monitor stops at
+    /// the final state, so stats sent after it could miss the monitors (they did, now
+    /// and then, in tests/zenoh_monitor.rs).
     fn publish_final(&mut self) -> TapStats {
+        fill_stats(&mut self.stats_msg, &self.h, &self.c, now_ns());
+        let _ = session::send(&self.ports.stats, self.stats_msg);
         let seq = self.cycle.seq();
         let s = &mut self.state;
         s.seq = seq;
@@ -686,13 +690,10 @@ impl<'a, P: Physics> Plant<'a, P> {
         s.flags = self.flags_now | flags::FINAL;
         s.prev_round_trip_ns = self.prev_rtt;
         let _ = self.send_state();
-        let tap_stats = match self.tap.take() {
+        match self.tap.take() {
             Some(tap) => tap.finish(&self.state),
             None => TapStats::default(),
-        };
-        fill_stats(&mut self.stats_msg, &self.h, &self.c, now_ns());
-        let _ = session::send(&self.ports.stats, self.stats_msg);
-        tap_stats
+        }
     }
 
     /// One line: where the CPU of `cpu_pct` (of `wall_ns`) went (the spins, the tap
