@@ -12,6 +12,12 @@ fn constants() -> Vec<(&'static str, f64)> {
     let ns = |d: Duration| d.as_nanos() as f64;
     vec![
         ("MONITOR_BATCH", hilo_wire::messages::MONITOR_BATCH as f64),
+        ("MAX_JOINTS", hilo_wire::messages::MAX_JOINTS as f64),
+        ("MAX_PARAMS", hilo_wire::messages::MAX_PARAMS as f64),
+        (
+            "MAX_TELEMETRY_VALUES",
+            hilo_wire::telemetry::MAX_TELEMETRY_VALUES as f64,
+        ),
         (
             "MONITOR_FEED_BUFFER",
             hilo_wire::session::MONITOR_FEED_BUFFER as f64,

@@ -9,6 +9,7 @@ use std::io::Read;
 use std::process::Child;
 use std::time::{Duration, Instant};
 
+use hilo_wire::messages::TelemetryMsg;
 use hilo_wire::session::{self, Session};
 
 fn wait_exit(c: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
@@ -123,8 +124,9 @@ fn theta_hats(s: &str, until: Duration) -> (Vec<f64>, Vec<f64>) {
     let (mut first, mut last) = (Vec::new(), Vec::new());
     let t = Instant::now();
     while t.elapsed() < until {
-        while let Ok(Some(x)) = sub.receive() {
-            let th = x.theta_hat[..x.n_theta as usize].to_vec();
+        let mut x = TelemetryMsg::zeroed();
+        while let Ok(true) = session::receive_telemetry(&sub, &mut x) {
+            let th = x.theta_hat().to_vec();
             if first.is_empty() {
                 first = th.clone();
             }

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use hilo_wire::messages::{flags, StateMsg, TorqueMsg};
+use hilo_wire::messages::{flags, StateMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Session};
 
 #[derive(Default)]
@@ -38,8 +38,9 @@ fn observer(
                 while let Ok(Some(x)) = tq.receive() {
                     s.torques.push(*x);
                 }
-                while let Ok(Some(x)) = tl.receive() {
-                    let e = x.joint_err.iter().map(|e| e * e).sum::<f64>().sqrt();
+                let mut x = TelemetryMsg::zeroed();
+                while let Ok(true) = session::receive_telemetry(&tl, &mut x) {
+                    let e = x.joint_err().iter().map(|e| e * e).sum::<f64>().sqrt();
                     s.telemetry.push((x.seq, x.t_sim, e));
                 }
             }

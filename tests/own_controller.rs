@@ -101,7 +101,7 @@ fn own_controller_with_weak_gains_fails_expect() {
 /// one takes the loop over again, as for the built-in controller.
 #[test]
 fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
-    use hilo_wire::messages::flags;
+    use hilo_wire::messages::{flags, TelemetryMsg};
     use hilo_wire::session::{self, Session};
     use std::os::unix::process::CommandExt;
     use std::process::{Command, Stdio};
@@ -148,7 +148,8 @@ fn killed_own_controller_is_survived_and_a_restarted_one_takes_over() {
             while let Ok(Some(x)) = st.receive() {
                 hit |= !want_tel && want_state(x.flags);
             }
-            while let Ok(Some(_)) = tl.receive() {
+            let mut x = TelemetryMsg::zeroed();
+            while let Ok(true) = session::receive_telemetry(&tl, &mut x) {
                 hit |= want_tel;
             }
             if hit {

@@ -18,7 +18,9 @@ use std::time::{Duration, Instant};
 
 use hilo_wire::messages::{flags, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg};
 use hilo_wire::session::{self, Session};
+use hilo_wire::telemetry::TelemetryHead;
 use iceoryx2::prelude::PortFactory;
+use iceoryx2::service::static_config::message_type_details::TypeVariant;
 use shared::report::{ControllerReport, PlantReport, RunSummary};
 
 /// The set point pd_gravity.py holds.
@@ -158,6 +160,11 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
             align_of::<TelemetryMsg>(),
         ),
         (
+            "hilo::TelemetryHead/v4",
+            size_of::<TelemetryHead>(),
+            align_of::<TelemetryHead>(),
+        ),
+        (
             "hilo::PlantInfo/v2",
             size_of::<PlantInfoMsg>(),
             align_of::<PlantInfoMsg>(),
@@ -240,6 +247,28 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
         ]
     );
     same_offsets!(
+        TelemetryHead,
+        "hilo::TelemetryHead/v4",
+        [
+            seq,
+            t_sim,
+            n_theta,
+            task_dim,
+            n_joints,
+            n_params,
+            theta_hat_dot_norm,
+            manipulability,
+            compute_ns,
+            x,
+            x_des,
+            task_err,
+            x_m,
+            param_rev,
+            _reserved,
+            param_seq
+        ]
+    );
+    same_offsets!(
         PlantInfoMsg,
         "hilo::PlantInfo/v2",
         [
@@ -294,7 +323,18 @@ fn python_layouts_and_service_settings_are_hilo_wires() {
     }
     same_settings!("state", sess.state(), StateMsg);
     same_settings!("torque", sess.torque(), TorqueMsg);
-    same_settings!("telemetry", sess.telemetry(), TelemetryMsg);
+    // Telemetry: the header's type; the payload a slice of f64 (what iceoryx2 names it).
+    same_settings!("telemetry", sess.telemetry(), TelemetryHead);
+    assert_eq!(s["pubsub"]["telemetry"]["payload"], "f64 slice");
+    assert_eq!(s["pubsub"]["state"]["payload"], "type");
+    let tel = sess.telemetry().unwrap();
+    let details = tel.static_config().message_type_details();
+    assert_eq!(details.payload.type_name().to_string(), "f64");
+    assert!(matches!(details.payload.variant(), TypeVariant::Dynamic));
+    assert_eq!(
+        details.user_header.type_name().to_string(),
+        "hilo::TelemetryHead/v4"
+    );
     same_settings!("plant_info", sess.plant_info(), PlantInfoMsg);
     for ev in [sess.state_event().unwrap(), sess.torque_event().unwrap()] {
         let c = ev.static_config();
@@ -520,8 +560,9 @@ fn a_state_structure_with_a_wrong_field_order_or_size_is_refused_naming_service_
 
 #[derive(Default)]
 struct Seen {
-    states: Vec<(u64, u32, [f64; 4])>, // (seq, flags, q)
-    torques: Vec<(u64, u64)>,          // (seq, controller_id)
+    states: Vec<(u64, u32, [f64; 4])>,         // (seq, flags, q)
+    torques: Vec<(u64, u64)>,                  // (seq, controller_id)
+    telemetry: Vec<(u64, Vec<f64>, Vec<f64>)>, // (seq, q_des, joint_err)
 }
 
 fn observer(
@@ -533,6 +574,8 @@ fn observer(
         let sess = Session::join(&s, "test-observer").unwrap();
         let st = session::subscriber(&sess.state().unwrap(), "state", 1024).unwrap();
         let tq = session::subscriber(&sess.torque().unwrap(), "torque", 1024).unwrap();
+        let tl = session::subscriber(&sess.telemetry().unwrap(), "telemetry", 1024).unwrap();
+        let mut t = TelemetryMsg::zeroed();
         while !stop.load(Ordering::Relaxed) {
             {
                 let mut g = seen.lock().unwrap_or_else(|e| e.into_inner());
@@ -543,10 +586,42 @@ fn observer(
                 while let Ok(Some(x)) = tq.receive() {
                     g.torques.push((x.seq, x.controller_id));
                 }
+                while let Ok(true) = session::receive_telemetry(&tl, &mut t) {
+                    g.telemetry
+                        .push((t.seq, t.q_des().to_vec(), t.joint_err().to_vec()));
+                }
             }
             std::thread::sleep(Duration::from_micros(500));
         }
     })
+}
+
+/// pd_gravity.py's telemetry (a header and a slice, sent by `hilo.serve`) reads back in
+/// Rust as what it sent: 4 joints, q_des the set point, and joint_err = q_des − q of the
+/// state of the same seq (a slice packed in another order or length fails this).
+fn python_telemetry_is_packed_as_rust_reads_it(g: &Seen) {
+    assert!(
+        g.telemetry.len() >= 100,
+        "telemetry samples: {}",
+        g.telemetry.len()
+    );
+    let q_of: std::collections::HashMap<u64, [f64; 4]> =
+        g.states.iter().map(|s| (s.0, s.2)).collect();
+    let mut compared = 0;
+    for (seq, q_des, err) in &g.telemetry {
+        assert_eq!((q_des.len(), err.len()), (4, 4), "seq {seq}");
+        assert_eq!(q_des, &g.telemetry[0].1, "a constant set point");
+        if let Some(q) = q_of.get(seq) {
+            for i in 0..4 {
+                assert!(
+                    (err[i] - (q_des[i] - q[i])).abs() < 1e-12,
+                    "seq {seq} joint {i}"
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared >= 50, "telemetry matched to states: {compared}");
 }
 
 #[test]
@@ -589,6 +664,7 @@ fn a_killed_python_controller_is_survived_by_the_plant_and_a_restarted_one_takes
         || seen.lock().unwrap().torques.len() >= 500,
     );
     let id1 = seen.lock().unwrap().torques[0].1;
+    python_telemetry_is_packed_as_rust_reads_it(&seen.lock().unwrap());
     first.kill();
     let _ = first.child().wait();
     std::thread::sleep(Duration::from_millis(50));

@@ -9,7 +9,8 @@ use hilo_cli::args::{CommonArgs, WaitMode};
 use hilo_model::model::{RobotModel, Vec4, NDOF};
 use hilo_wire::cycle::{ControllerCycle, Event};
 use hilo_wire::messages::{flags, role, stat, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg};
-use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub};
+use hilo_wire::session::{self, Listen, Notif, Pub, Session, Sub, TelemetryPub};
+use hilo_wire::telemetry;
 use hilo_wire::WireError;
 use shared::clock::{now_ns, sleep_until_ns};
 use shared::error::{HiloError, Result};
@@ -192,7 +193,7 @@ impl LawVisitor for Live<'_> {
 struct Ports {
     state: Sub<StateMsg>,
     torque: Pub<TorqueMsg>,
-    telemetry: Pub<TelemetryMsg>,
+    telemetry: TelemetryPub,
     stats: Pub<StatsMsg>,
     torque_notify: Notif,
     state_listen: Option<Listen>,
@@ -289,7 +290,13 @@ impl Hybrid {
     }
 }
 
-fn open_ports(sess: &Session, common: &CommonArgs, sc: &Scenario) -> Result<Ports> {
+/// `tel_values`: how many values each telemetry sample carries (the law's counts).
+fn open_ports(
+    sess: &Session,
+    common: &CommonArgs,
+    sc: &Scenario,
+    tel_values: usize,
+) -> Result<Ports> {
     let wait = common.wait;
     let n = |leaf: &str| session::service_name(&sess.name, leaf);
     let state_svc = sess.state()?;
@@ -301,7 +308,7 @@ fn open_ports(sess: &Session, common: &CommonArgs, sc: &Scenario) -> Result<Port
     Ok(Ports {
         state: session::subscriber(&state_svc, &n("state"), 4)?,
         torque: session::publisher(&torque_svc, &n("torque"))?,
-        telemetry: session::publisher(&tel_svc, &n("telemetry"))?,
+        telemetry: session::telemetry_publisher(&tel_svc, &n("telemetry"), tel_values)?,
         stats: session::publisher(&stats_svc, &n("stats"))?,
         torque_notify: session::notifier(&torque_ev, &n("torque"))?,
         state_listen: match wait {
@@ -473,7 +480,13 @@ fn serve_loop<P: Served>(p: P, sc: &Scenario, args: &LiveArgs) -> Result<()> {
         .transport
         .start_gateway("controller", &common.session)?;
     let sess = Session::join(&common.session, "controller")?;
-    let ports = open_ports(&sess, common, sc)?;
+    // Telemetry samples are sized to the law: q_des and the joint error, Θ̂, tunables.
+    let tel_values = telemetry::values_len(
+        p.n_joints(),
+        p.theta_hat().len(),
+        p.tunables().len().min(hilo_wire::params::MAX_TUNABLES),
+    );
+    let ports = open_ports(&sess, common, sc, tel_values)?;
     shared::realtime::apply("controller", common.cpu, common.fifo, common.mlock);
     shared::say!(
         "controller: session `{}`, {} on {}, waiting for the plant",
@@ -770,6 +783,8 @@ struct Controller<P> {
     /// Control period, s (the law's `update` argument).
     period: f64,
     tel: TelemetryMsg,
+    /// A failed telemetry send was said (once).
+    tel_error_said: bool,
     /// The tunable parameters' server (`hilo param`).
     tuning: Tuning,
     stats_msg: StatsMsg,
@@ -797,6 +812,7 @@ impl<P: Served> Controller<P> {
             theta_true,
             period: sc.run.dt(),
             tel,
+            tel_error_said: false,
             stats_msg: StatsMsg::zeroed(role::CONTROLLER),
             cycles: 0,
             update_errors: 0,
@@ -952,8 +968,14 @@ impl<P: Served> Controller<P> {
             tel.manipulability,
             self.p.theta_hat(),
         );
-        // The valid part only: a law without estimates sends 3 of the 26 cache lines.
-        let _ = session::send_valid(&self.ports.telemetry, &self.tel);
+        // Packed to the law's counts (hilo_wire::telemetry): a 4-joint law's sample is
+        // a few hundred bytes, not the 1.8 KB of a 16-joint one.
+        if let Err(e) = session::send_telemetry(&self.ports.telemetry, &self.tel) {
+            if !self.tel_error_said {
+                shared::say!("controller: telemetry not sent: {e} (further failures silently)");
+                self.tel_error_said = true;
+            }
+        }
     }
 
     fn send_stats_now_and_then(&mut self, now: u64) {

@@ -17,7 +17,8 @@ use std::time::Duration;
 use hilo_wire::messages::{
     MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
 };
-use hilo_wire::session::{self, Session, Sub, MONITOR_BUFFER, MONITOR_FEED_BUFFER};
+use hilo_wire::session::{self, Session, Sub, TelemetrySub, MONITOR_BUFFER, MONITOR_FEED_BUFFER};
+use hilo_wire::WireError;
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::report::MonitorReport;
@@ -62,7 +63,7 @@ enum LoopPorts {
     Direct {
         state: Sub<StateMsg>,
         torque: Sub<TorqueMsg>,
-        telemetry: Sub<TelemetryMsg>,
+        telemetry: TelemetrySub,
     },
 }
 
@@ -325,7 +326,14 @@ impl Live {
                         now,
                     )?;
                 }
-                while let Ok(Some(s)) = telemetry.receive() {
+                let mut s = TelemetryMsg::zeroed();
+                loop {
+                    match session::receive_telemetry(telemetry, &mut s) {
+                        Ok(true) => {}
+                        // A sample that does not hold together is skipped.
+                        Err(WireError::Message { .. }) => continue,
+                        Ok(false) | Err(_) => break,
+                    }
                     Self::take_telemetry(
                         &mut self.model,
                         &mut self.rec,

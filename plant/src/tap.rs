@@ -29,7 +29,8 @@ use hilo_wire::messages::{
     flags, MonitorBatch, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg, ValidPart, MONITOR_BATCH,
 };
 use hilo_wire::now_ns;
-use hilo_wire::session::{self, Pub, Session, Sub, TAP_TELEMETRY_BUFFER};
+use hilo_wire::session::{self, Pub, Session, TelemetrySub, TAP_TELEMETRY_BUFFER};
+use hilo_wire::WireError;
 use iceoryx2::port::update_connections::UpdateConnections;
 use rtrb::{Consumer, Producer, RingBuffer};
 use shared::error::{HiloError, Result};
@@ -161,7 +162,9 @@ impl Tap {
 /// The tap thread's ports and the batch being filled.
 struct Relay {
     feed: Pub<MonitorBatch>,
-    telemetry: Sub<TelemetryMsg>,
+    telemetry: TelemetrySub,
+    /// A malformed telemetry sample was said (once).
+    refused_said: bool,
     estimate: Pub<TelemetryMsg>,
     info: Pub<PlantInfoMsg>,
     batch: MonitorBatch,
@@ -191,6 +194,7 @@ impl Relay {
             unlatched: None,
             last_torque_seq: None,
             last_telemetry_seq: None,
+            refused_said: false,
             _sess: sess,
         };
         session::send(&relay.info, info)?;
@@ -243,16 +247,28 @@ impl Relay {
         self.stats
     }
 
-    /// Telemetry straight from its sample into the batch, valid part only (a 16-joint
-    /// message with room for 160 estimates is 1.8 KB; a 4-joint fl-pd fills ~300 B).
+    /// Telemetry straight from its sample (packed to the law's counts) into the batch,
+    /// valid part only. A sample whose counts do not hold together is skipped (said once).
     fn take_telemetry(&mut self) {
-        while let Ok(Some(s)) = self.telemetry.receive() {
+        loop {
             if self.batch.n_telemetry as usize == MONITOR_BATCH {
                 self.flush();
             }
             let k = self.batch.n_telemetry as usize;
-            self.batch.telemetry[k].copy_valid_from(&s);
-            drop(s);
+            match session::receive_telemetry(&self.telemetry, &mut self.batch.telemetry[k]) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e @ WireError::Message { .. }) => {
+                    if !self.refused_said {
+                        shared::say!(
+                            "plant: telemetry sample refused: {e} (further ones silently)"
+                        );
+                        self.refused_said = true;
+                    }
+                    continue;
+                }
+                Err(_) => break,
+            }
             let t = &self.batch.telemetry[k];
             if t.n_theta > 0 {
                 self.unlatched

@@ -9,7 +9,8 @@ and layout as the Rust ones) and ``serve(update)``, a controller's loop.
 
 from .messages import (  # noqa: F401
     FINAL, LOCKSTEP, FALLBACK, SAFE_MODE, MAX_JOINTS, MAX_PARAMS, LAYOUT, LayoutError,
-    StateMsg, TorqueMsg, TelemetryMsg, PlantInfoMsg, check_layout, check_all, layout_of,
+    StateMsg, TorqueMsg, TelemetryMsg, TelemetryHead, PlantInfoMsg, check_layout, check_all,
+    layout_of,
 )
 from .session import HiloError, Session, constants, prefix, service_name  # noqa: F401
 from .serve import State, now_ns, parser, serve  # noqa: F401

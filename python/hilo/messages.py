@@ -100,6 +100,39 @@ class TelemetryMsg(ctypes.Structure):
         return "hilo::Telemetry/v3"
 
 
+class TelemetryHead(ctypes.Structure):
+    """The ``telemetry`` service's user header: TelemetryMsg's fixed fields and the
+    counts of the f64 slice after it (q_des and joint_err: n_joints each, then theta_hat:
+    n_theta, then the tunables: n_params; wire/src/telemetry.rs)."""
+
+    _fields_ = [
+        ("seq", _u64),
+        ("t_sim", _f64),
+        ("n_theta", _u32),
+        ("task_dim", _u32),
+        ("n_joints", _u32),
+        ("n_params", _u32),
+        ("theta_hat_dot_norm", _f64),
+        ("manipulability", _f64),
+        ("compute_ns", _u64),
+        ("x", _f64 * 3),
+        ("x_des", _f64 * 3),
+        ("task_err", _f64 * 3),
+        ("x_m", _f64 * 3),
+        ("param_rev", _u32),
+        ("_reserved", _u32),
+        ("param_seq", _u64),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "hilo::TelemetryHead/v4"
+
+
+# Most values one telemetry slice carries (wire/src/telemetry.rs: MAX_TELEMETRY_VALUES).
+MAX_TELEMETRY_VALUES = 2 * MAX_JOINTS + MAX_PARAMS + MAX_TUNABLES
+
+
 class PlantInfoMsg(ctypes.Structure):
     """Plant -> everyone, latched: what is being simulated."""
 
@@ -125,7 +158,7 @@ class PlantInfoMsg(ctypes.Structure):
         return "hilo::PlantInfo/v2"
 
 
-MESSAGES = (StateMsg, TorqueMsg, TelemetryMsg, PlantInfoMsg)
+MESSAGES = (StateMsg, TorqueMsg, TelemetryMsg, TelemetryHead, PlantInfoMsg)
 
 # The Rust layout: type name -> (size, alignment, [(field, offset, size)]). Written
 # from wire/src/messages.rs, not computed from the classes above, so that a class
@@ -150,6 +183,13 @@ LAYOUT = {
         ("joint_err", 256, 128), ("theta_hat", 384, 1280), ("x_m", 1664, 24),
         ("param_rev", 1688, 4), ("n_params", 1692, 4), ("param_seq", 1696, 8),
         ("params", 1704, 128),
+    ]),
+    "hilo::TelemetryHead/v4": (168, 8, [
+        ("seq", 0, 8), ("t_sim", 8, 8), ("n_theta", 16, 4), ("task_dim", 20, 4),
+        ("n_joints", 24, 4), ("n_params", 28, 4), ("theta_hat_dot_norm", 32, 8),
+        ("manipulability", 40, 8), ("compute_ns", 48, 8), ("x", 56, 24),
+        ("x_des", 80, 24), ("task_err", 104, 24), ("x_m", 128, 24),
+        ("param_rev", 152, 4), ("_reserved", 156, 4), ("param_seq", 160, 8),
     ]),
     "hilo::PlantInfo/v2": (1424, 8, [
         ("run_id", 0, 8), ("start_ns", 8, 8), ("robot", 16, 16), ("scenario", 32, 64),

@@ -167,7 +167,16 @@ def _serve(update, start, desired, args, name):
     n = lambda leaf: service_name(args.session, leaf)  # noqa: E731
     state_sub = sess.pubsub("state").subscriber_builder().buffer_size(4).create()
     torque_pub = sess.pubsub("torque").publisher_builder().max_loaned_samples(2).create()
-    tel_pub = sess.pubsub("telemetry").publisher_builder().max_loaned_samples(2).create() if desired else None
+    tel_pub = None
+    if desired:
+        # A Python law sends q_des and the joint error: at most 2 * MAX_JOINTS values.
+        tel_pub = (
+            sess.pubsub("telemetry")
+            .publisher_builder()
+            .initial_max_slice_len(2 * m.MAX_JOINTS)
+            .max_loaned_samples(2)
+            .create()
+        )
     torque_notify = sess.event("torque").notifier_builder().create()
     state_listen = sess.event("state").listener_builder().create() if args.wait == "event" else None
     from iceoryx2 import Duration
@@ -179,7 +188,7 @@ def _serve(update, start, desired, args, name):
     st = State(s)
     t_msg = m.TorqueMsg()
     tau_view = np.ctypeslib.as_array(t_msg.tau)
-    tel = m.TelemetryMsg()
+    tel = m.TelemetryHead()
     # A Python law has no reference model: X_m is absent (NaN), not the origin.
     tel.x_m[:] = [math.nan] * 3
     controller_id = now_ns()
@@ -273,12 +282,22 @@ def _serve(update, start, desired, args, name):
             err = qd - st.q
             tracking.push(err)
             tel.seq, tel.t_sim, tel.n_joints, tel.compute_ns = s.seq, s.t_sim, nj, c1 - c0
-            np.ctypeslib.as_array(tel.q_des)[:nj] = qd
-            np.ctypeslib.as_array(tel.joint_err)[:nj] = err
             try:
-                tel_pub.send_copy(tel)
+                _send_telemetry(tel_pub, tel, qd, err)
             except Exception:  # noqa: BLE001 - telemetry never stops the loop
                 pass
+
+
+def _send_telemetry(tel_pub, head, q_des, joint_err):
+    """One telemetry sample: the header, then q_des and joint_err back to back (no
+    estimates, no tunables: n_theta = n_params = 0)."""
+    nj = head.n_joints
+    sample = tel_pub.loan_slice_uninit(2 * nj)
+    ctypes.memmove(sample.user_header_ptr, ctypes.byref(head), ctypes.sizeof(head))
+    values = np.ctypeslib.as_array(ctypes.cast(sample.payload_ptr, ctypes.POINTER(ctypes.c_double)), shape=(2 * nj,))
+    values[:nj] = q_des
+    values[nj:] = joint_err
+    sample.assume_init().send()
 
 
 def _finish(args, name, cycles, resent, compute, tracking):

@@ -2,6 +2,7 @@
 settings every hilo process opens with (mirrors wire/src/session.rs: with other values
 ``open_or_create`` fails, because an opener may not ask for more than the creator set)."""
 
+import ctypes
 import os
 import re
 import time
@@ -30,13 +31,17 @@ EVENT_MAX_LISTENERS = 8
 PUBLISHER_MAX_LOANED_SAMPLES = 2
 
 # leaf -> (message type, history, max subscribers, subscriber max buffer); None: the
-# loop's room (loop_subscribers()).
+# loop's room (loop_subscribers()). For the leaves in SLICED the type is the user
+# header and the payload a slice of the given element type.
 PUBSUB = {
     "state": (m.StateMsg, 0, None, MONITOR_BUFFER),
     "torque": (m.TorqueMsg, 0, None, MONITOR_BUFFER),
-    "telemetry": (m.TelemetryMsg, 1, None, TAP_TELEMETRY_BUFFER),
+    "telemetry": (m.TelemetryHead, 1, None, TAP_TELEMETRY_BUFFER),
     "plant_info": (m.PlantInfoMsg, 1, MAX_SUBSCRIBERS, LATCHED_BUFFER),
 }
+
+# Telemetry is a header and a slice of f64 sized to the robot (wire/src/telemetry.rs).
+SLICED = {"telemetry": ctypes.c_double}
 
 
 class HiloError(Exception):
@@ -89,6 +94,7 @@ def constants():
     pubsub = {
         leaf: {
             "type_name": cls.type_name(),
+            "payload": "f64 slice" if leaf in SLICED else "type",
             "max_publishers": MAX_PUBLISHERS,
             "max_subscribers": _max_subscribers(max_subs),
             "max_nodes": MAX_NODES,
@@ -156,10 +162,13 @@ class Session:
         last = None
         for _ in range(3):
             try:
+                builder = self.node.service_builder(iox2.ServiceName.new(name))
+                if leaf in SLICED:
+                    builder = builder.publish_subscribe(iox2.Slice[SLICED[leaf]]).user_header(cls)
+                else:
+                    builder = builder.publish_subscribe(cls)
                 return (
-                    self.node.service_builder(iox2.ServiceName.new(name))
-                    .publish_subscribe(cls)
-                    .max_publishers(MAX_PUBLISHERS)
+                    builder.max_publishers(MAX_PUBLISHERS)
                     .max_subscribers(_max_subscribers(max_subs))
                     .max_nodes(MAX_NODES)
                     .history_size(history)

@@ -8,7 +8,9 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use hilo_wire::messages::{flags, StateMsg, TelemetryMsg, TorqueMsg};
-use hilo_wire::session::{self, cleanup_dead_nodes, Listen, Notif, Pub, Session, Sub};
+use hilo_wire::session::{
+    self, cleanup_dead_nodes, Listen, Notif, Pub, Session, Sub, TelemetrySub,
+};
 use shared::clock::now_ns;
 use shared::signals;
 
@@ -50,7 +52,7 @@ pub struct Fed {
 struct Ports {
     state: Pub<StateMsg>,
     torque: Sub<TorqueMsg>,
-    telemetry: Sub<TelemetryMsg>,
+    telemetry: TelemetrySub,
     state_notify: Notif,
     torque_listen: Listen,
 }
@@ -200,7 +202,9 @@ fn send(p: &Ports, s: &mut StateMsg) -> Result<(), ReplayError> {
 }
 
 fn drain_telemetry(p: &Ports, out: &mut BTreeMap<u64, Vec<f64>>) {
-    while let Ok(Some(t)) = p.telemetry.receive() {
+    let mut t = TelemetryMsg::zeroed();
+    // A sample that does not hold together (Err) ends this drain; the next one goes on.
+    while let Ok(true) = session::receive_telemetry(&p.telemetry, &mut t) {
         out.entry(t.seq).or_insert_with(|| t.theta_hat().to_vec());
     }
 }

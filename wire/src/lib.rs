@@ -18,6 +18,11 @@
 //! ~0.2 KB per state — measured, not felt, in the round trip (docs/performance.md).
 //! Readers use the accessors (`q()`, `tau()`, …: slices of length n) and `check()`
 //! (n ≤ `MAX_JOINTS`, finite values); they never see the padding.
+//!
+//! One exception: the `telemetry` service carries a header and a slice sized to the
+//! robot ([`telemetry`]). Nobody answers telemetry, so about a thousand samples can
+//! wait in a queue at once, and at 1.8 KB each their spread cost the loop's p99;
+//! everyone still reads and writes a fixed [`messages::TelemetryMsg`].
 
 pub mod clock;
 pub mod cycle;
@@ -26,6 +31,7 @@ pub mod messages;
 pub mod params;
 pub mod record;
 pub mod session;
+pub mod telemetry;
 
 pub use clock::now_ns;
 pub use error::{WireError, WireResult};

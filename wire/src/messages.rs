@@ -38,6 +38,10 @@ pub enum MsgError {
     TooManyJoints { n: u32 },
     #[error("n_theta = {n}: at most {max} parameters fit a message", max = MAX_PARAMS)]
     TooManyParams { n: u32 },
+    #[error("n_params = {n}: at most {max} tunable parameters fit a message", max = MAX_TUNABLES)]
+    TooManyTunables { n: u32 },
+    #[error("the telemetry slice has {got} values, its header's counts say {expected}")]
+    TelemetryLength { expected: usize, got: usize },
     #[error("`{field}[{index}]` is not a finite number")]
     NonFinite { field: &'static str, index: usize },
 }

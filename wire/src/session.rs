@@ -24,11 +24,17 @@ use crate::messages::{
     MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg, ValidPart,
 };
 use crate::params::{ParamRequest, ParamResponse};
+use crate::telemetry::{self, TelemetryHead};
 
 pub type Svc = ipc::Service;
 pub type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
 pub type Pub<T> = Publisher<Svc, T, ()>;
 pub type Sub<T> = Subscriber<Svc, T, ()>;
+/// The `telemetry` service: a [`TelemetryHead`] and a slice of values sized to the
+/// robot ([`crate::telemetry`]).
+pub type TelemetrySvc = publish_subscribe::PortFactory<Svc, [f64], TelemetryHead>;
+pub type TelemetryPub = Publisher<Svc, [f64], TelemetryHead>;
+pub type TelemetrySub = Subscriber<Svc, [f64], TelemetryHead>;
 pub type EventSvc = event::PortFactory<Svc>;
 pub type Notif = Notifier<Svc>;
 pub type Listen = Listener<Svc>;
@@ -296,45 +302,29 @@ impl Session {
     {
         let name = service_name(&self.name, leaf);
         let svc_name = self.svc_name(&name)?;
-        let type_name = unsafe { <T as ZeroCopySend>::type_name() };
-        // Every process opens with exactly these settings, so open never asks for more
-        // than the creator configured.
+        let sizes = Sizes {
+            history,
+            max_subscribers,
+            max_buffer,
+        };
         let result = retry_creation_race(
             || {
-                self.node
+                let b = self
+                    .node
                     .service_builder(&svc_name)
-                    .publish_subscribe::<T>()
-                    .max_publishers(MAX_PUBLISHERS)
-                    .max_subscribers(max_subscribers)
-                    .max_nodes(MAX_NODES)
-                    .history_size(history)
-                    .subscriber_max_buffer_size(max_buffer)
-                    .subscriber_max_borrowed_samples(2)
-                    .enable_safe_overflow(true)
-                    .open_or_create()
+                    .publish_subscribe::<T>();
+                sizes.apply(b).open_or_create()
             },
             pubsub_retry,
         );
-        match result {
-            Ok(f) => Ok(f),
-            Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
-                PublishSubscribeOpenError::IncompatibleTypes,
-            )) => Err(WireError::IncompatibleType {
-                service: name,
-                type_name,
-                size: std::mem::size_of::<T>(),
-            }),
-            Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
-                PublishSubscribeOpenError::DoesNotSupportRequestedAmountOfSubscribers,
-            )) => Err(WireError::SubscriberRoom {
-                service: name,
-                asked: max_subscribers,
-            }),
-            Err(source) => Err(WireError::PubSub {
-                service: name,
-                source,
-            }),
-        }
+        // SAFETY: `type_name` only returns the name the derive pinned; it reads nothing.
+        let type_name = unsafe { <T as ZeroCopySend>::type_name() };
+        opened(
+            result,
+            name,
+            (type_name, std::mem::size_of::<T>()),
+            max_subscribers,
+        )
     }
 
     fn svc_name(&self, name: &str) -> Result<ServiceName> {
@@ -375,8 +365,31 @@ impl Session {
         self.pubsub_sized("torque", 0, self.loop_subscribers, MONITOR_BUFFER)
     }
     /// History 1: a restarted controller (`--resume`) and late monitors get the last Θ̂.
-    pub fn telemetry(&self) -> Result<PubSub<TelemetryMsg>> {
-        self.pubsub_sized("telemetry", 1, self.loop_subscribers, TAP_TELEMETRY_BUFFER)
+    /// A header and a slice sized to the robot ([`crate::telemetry`]): open publishers
+    /// with [`telemetry_publisher`], send with [`send_telemetry`], read with
+    /// [`receive_telemetry`].
+    pub fn telemetry(&self) -> Result<TelemetrySvc> {
+        let name = service_name(&self.name, "telemetry");
+        let svc_name = self.svc_name(&name)?;
+        let sizes = Sizes {
+            history: 1,
+            max_subscribers: self.loop_subscribers,
+            max_buffer: TAP_TELEMETRY_BUFFER,
+        };
+        let result = retry_creation_race(
+            || {
+                let b = self.node.service_builder(&svc_name);
+                let b = b
+                    .publish_subscribe::<[f64]>()
+                    .user_header::<TelemetryHead>();
+                sizes.apply(b).open_or_create()
+            },
+            pubsub_retry,
+        );
+        // SAFETY: `type_name` only returns the name the derive pinned; it reads nothing.
+        let head = unsafe { <TelemetryHead as ZeroCopySend>::type_name() };
+        let what = (head, std::mem::size_of::<TelemetryHead>());
+        opened(result, name, what, self.loop_subscribers)
     }
     /// Latched: history 1, so a late joiner gets the plant's description.
     pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
@@ -440,6 +453,63 @@ impl Session {
     }
 }
 
+/// The sizes of a pub-sub service. Every process opens with exactly these settings, so
+/// open never asks for more than the creator configured.
+#[derive(Clone, Copy)]
+struct Sizes {
+    history: usize,
+    max_subscribers: usize,
+    max_buffer: usize,
+}
+
+impl Sizes {
+    fn apply<P, H>(self, b: PubSubBuilder<P, H>) -> PubSubBuilder<P, H>
+    where
+        P: std::fmt::Debug + IceoryxSend + ?Sized,
+        H: std::fmt::Debug + ZeroCopySend,
+    {
+        b.max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(self.max_subscribers)
+            .max_nodes(MAX_NODES)
+            .history_size(self.history)
+            .subscriber_max_buffer_size(self.max_buffer)
+            .subscriber_max_borrowed_samples(2)
+            .enable_safe_overflow(true)
+    }
+}
+
+type PubSubBuilder<P, H> = iceoryx2::service::builder::publish_subscribe::Builder<P, H, Svc>;
+
+/// An open-or-create's result as hilo's error: `what` (type name, size) is what this
+/// binary speaks, `asked` the subscriber room it asked for.
+fn opened<F>(
+    result: std::result::Result<F, PublishSubscribeOpenOrCreateError>,
+    name: String,
+    (type_name, size): (&'static str, usize),
+    asked: usize,
+) -> Result<F> {
+    match result {
+        Ok(f) => Ok(f),
+        Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+            PublishSubscribeOpenError::IncompatibleTypes,
+        )) => Err(WireError::IncompatibleType {
+            service: name,
+            type_name,
+            size,
+        }),
+        Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+            PublishSubscribeOpenError::DoesNotSupportRequestedAmountOfSubscribers,
+        )) => Err(WireError::SubscriberRoom {
+            service: name,
+            asked,
+        }),
+        Err(source) => Err(WireError::PubSub {
+            service: name,
+            source,
+        }),
+    }
+}
+
 /// Create a publisher, naming the service on failure.
 pub fn publisher<T: std::fmt::Debug + ZeroCopySend>(svc: &PubSub<T>, name: &str) -> Result<Pub<T>> {
     svc.publisher_builder()
@@ -464,12 +534,34 @@ fn room_hint(service: &str) -> String {
     )
 }
 
+/// Create a publisher of telemetry samples of at most `max_values` values (the
+/// publisher's counts: `telemetry::values_len(n, n_theta, n_params)`; every sample of
+/// one controller has the same), naming the service on failure.
+pub fn telemetry_publisher(
+    svc: &TelemetrySvc,
+    name: &str,
+    max_values: usize,
+) -> Result<TelemetryPub> {
+    svc.publisher_builder()
+        .initial_max_slice_len(max_values.max(1))
+        .max_loaned_samples(2)
+        .create()
+        .map_err(|source| WireError::Publisher {
+            service: name.to_string(),
+            source,
+        })
+}
+
 /// Create a subscriber with the given queue depth, naming the service on failure.
-pub fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
-    svc: &PubSub<T>,
+pub fn subscriber<P, H>(
+    svc: &publish_subscribe::PortFactory<Svc, P, H>,
     name: &str,
     buffer: usize,
-) -> Result<Sub<T>> {
+) -> Result<Subscriber<Svc, P, H>>
+where
+    P: std::fmt::Debug + IceoryxSend + ?Sized,
+    H: std::fmt::Debug + ZeroCopySend,
+{
     svc.subscriber_builder()
         .buffer_size(buffer.clamp(1, svc.static_config().subscriber_max_buffer_size()))
         .create()
@@ -597,6 +689,45 @@ where
         sample.assume_init()
     };
     sample.send().map_err(|source| WireError::Send { source })
+}
+
+/// Publish `msg` packed into a header and a slice of its own length (the valid parts
+/// only); returns how many subscribers received it. Fails if `msg` needs more values
+/// than the publisher was opened for.
+#[inline]
+pub fn send_telemetry(p: &TelemetryPub, msg: &TelemetryMsg) -> Result<usize> {
+    let mut sample = p
+        .loan_slice_uninit(msg.packed_len())
+        .map_err(|e| WireError::Send { source: e.into() })?;
+    *sample.user_header_mut() = msg.head();
+    // The slice was loaned with `msg`'s length, so this writes every entry.
+    let written = msg.pack_values(sample.payload_mut());
+    debug_assert!(written, "loaned with msg.packed_len()");
+    // SAFETY: the header was written above and every entry of the slice by
+    // `pack_values` (its length is the one loaned).
+    let sample = unsafe { sample.assume_init() };
+    sample.send().map_err(|source| WireError::Send { source })
+}
+
+/// Take the next telemetry sample into `out` (its valid parts, [`telemetry::unpack`]):
+/// `Ok(true)` if one was there, `Ok(false)` if the queue is empty. A sample whose
+/// counts do not hold together is taken off the queue and refused.
+#[inline]
+pub fn receive_telemetry(s: &TelemetrySub, out: &mut TelemetryMsg) -> Result<bool> {
+    let Some(sample) = s.receive().map_err(|source| WireError::Receive {
+        service: "telemetry",
+        source,
+    })?
+    else {
+        return Ok(false);
+    };
+    telemetry::unpack(sample.user_header(), sample.payload(), out).map_err(|source| {
+        WireError::Message {
+            service: "telemetry",
+            source,
+        }
+    })?;
+    Ok(true)
 }
 
 /// Publish a copy of `msg`; returns how many subscribers received it.

@@ -2,7 +2,9 @@
 //! (counted, and named once on stderr), publish, and wake the local peer where it
 //! waits on an event (`state` for a controller, `torque` for a plant).
 
-use hilo_wire::session::{self, Notif, Pub};
+use hilo_wire::messages::TelemetryMsg;
+use hilo_wire::session::{self, Notif, Pub, TelemetryPub};
+use hilo_wire::WireResult;
 
 use super::frame::{self, Pod};
 use super::GatewayError;
@@ -17,10 +19,31 @@ pub trait Inbound {
     fn refused(&self) -> u64;
 }
 
+/// A local publisher the gateway puts received messages on.
+pub trait Sink {
+    type Msg: Pod;
+    fn publish(&self, msg: Self::Msg) -> WireResult<usize>;
+}
+
+impl<T: Pod> Sink for Pub<T> {
+    type Msg = T;
+    fn publish(&self, msg: T) -> WireResult<usize> {
+        session::send(self, msg)
+    }
+}
+
+/// Telemetry from Zenoh (whole messages) is packed to its counts for the local service.
+impl Sink for TelemetryPub {
+    type Msg = TelemetryMsg;
+    fn publish(&self, msg: TelemetryMsg) -> WireResult<usize> {
+        session::send_telemetry(self, &msg)
+    }
+}
+
 /// What to publish of a Zenoh key.
-pub struct Channel<T: Pod> {
+pub struct Channel<P: Sink> {
     pub leaf: &'static str,
-    pub publ: Pub<T>,
+    pub publ: P,
     /// Wakes the local peer after each sample (hot channels only).
     pub notify: Option<Notif>,
     /// Latched service: publish a sample only when it differs from the last one (the
@@ -32,7 +55,7 @@ pub struct Channel<T: Pod> {
     pub who: &'static str,
 }
 
-impl<T: Pod> Channel<T> {
+impl<P: Sink> Channel<P> {
     fn refuse(&mut self, e: frame::FrameError) {
         self.refused += 1;
         if !self.logged {
@@ -46,13 +69,13 @@ impl<T: Pod> Channel<T> {
     }
 }
 
-impl<T: Pod> Inbound for Channel<T> {
+impl<P: Sink> Inbound for Channel<P> {
     fn leaf(&self) -> &'static str {
         self.leaf
     }
 
     fn deliver(&mut self, bytes: &[u8]) -> Result<bool, GatewayError> {
-        let msg = match frame::decode::<T>(bytes) {
+        let msg = match frame::decode::<P::Msg>(bytes) {
             Ok(m) => m,
             Err(e) => {
                 self.refuse(e);
@@ -65,7 +88,7 @@ impl<T: Pod> Inbound for Channel<T> {
             }
             *last = bytes.to_vec();
         }
-        session::send(&self.publ, msg).map_err(|e| GatewayError::Local {
+        self.publ.publish(msg).map_err(|e| GatewayError::Local {
             what: self.leaf,
             reason: e.to_string(),
         })?;

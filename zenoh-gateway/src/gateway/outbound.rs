@@ -4,7 +4,9 @@
 
 use std::time::Duration;
 
-use hilo_wire::session::Sub;
+use hilo_wire::messages::TelemetryMsg;
+use hilo_wire::session::{self, Sub, TelemetrySub};
+use hilo_wire::WireError;
 use zenoh::pubsub::Publisher;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
@@ -23,10 +25,42 @@ pub trait Outbound {
     fn reput(&mut self, now: u64) -> Result<(), GatewayError>;
 }
 
+/// A local subscriber whose messages the gateway forwards, one value at a time.
+pub trait Source<T> {
+    /// The next message, if one is queued (iceoryx2's error as text).
+    fn next_msg(&self) -> Result<Option<T>, String>;
+}
+
+impl<T: Pod> Source<T> for Sub<T> {
+    fn next_msg(&self) -> Result<Option<T>, String> {
+        match self.receive() {
+            Ok(s) => Ok(s.map(|s| *s)),
+            Err(e) => Err(format!("{e:?}")),
+        }
+    }
+}
+
+/// Telemetry is packed to the law's counts locally; Zenoh carries the whole message
+/// (the frame the monitors' feed uses too).
+impl Source<TelemetryMsg> for TelemetrySub {
+    fn next_msg(&self) -> Result<Option<TelemetryMsg>, String> {
+        let mut t = TelemetryMsg::zeroed();
+        loop {
+            return match session::receive_telemetry(self, &mut t) {
+                Ok(true) => Ok(Some(t)),
+                Ok(false) => Ok(None),
+                // A sample that does not hold together is not forwarded.
+                Err(WireError::Message { .. }) => continue,
+                Err(e) => Err(e.to_string()),
+            };
+        }
+    }
+}
+
 /// What to forward of a local service.
-pub struct Channel<T: Pod> {
+pub struct Channel<T: Pod, S: Source<T> = Sub<T>> {
     pub leaf: &'static str,
-    pub sub: Sub<T>,
+    pub sub: S,
     pub zpub: Publisher<'static>,
     /// Forward only samples this accepts (stats: only the local role's own).
     pub keep: fn(&T) -> bool,
@@ -60,7 +94,7 @@ pub fn publisher(
         })
 }
 
-impl<T: Pod> Channel<T> {
+impl<T: Pod, S: Source<T>> Channel<T, S> {
     fn put(&self, bytes: &[u8]) -> Result<(), GatewayError> {
         self.zpub
             .put(bytes)
@@ -72,15 +106,13 @@ impl<T: Pod> Channel<T> {
     }
 }
 
-impl<T: Pod> Outbound for Channel<T> {
+impl<T: Pod, S: Source<T>> Outbound for Channel<T, S> {
     fn drain(&mut self) -> Result<usize, GatewayError> {
         let mut n = 0;
-        while let Some(sample) = self.sub.receive().map_err(|e| GatewayError::Local {
+        while let Some(msg) = self.sub.next_msg().map_err(|reason| GatewayError::Local {
             what: self.leaf,
-            reason: format!("{e:?}"),
+            reason,
         })? {
-            let msg: T = *sample;
-            drop(sample);
             if !(self.keep)(&msg) {
                 continue;
             }

@@ -7,6 +7,7 @@
 
 use hilo_wire::messages::{role as wire_role, StatsMsg};
 use hilo_wire::session::{self, Listen, Session};
+use hilo_wire::telemetry::MAX_TELEMETRY_VALUES;
 
 use super::inbound::{self, Inbound};
 use super::keys;
@@ -88,9 +89,15 @@ pub fn inbound(
     let n = |leaf: &str| session::service_name(&sess.name, leaf);
     macro_rules! chan {
         ($leaf:literal, $svc:expr, $event:expr, $latched:expr) => {
+            chan!($leaf, $svc, $event, $latched, |svc, name| {
+                session::publisher(svc, name)
+            })
+        };
+        // `$open`: how to open the local publisher (telemetry's is sized).
+        ($leaf:literal, $svc:expr, $event:expr, $latched:expr, $open:expr) => {
             Box::new(inbound::Channel {
                 leaf: $leaf,
-                publ: session::publisher(&$svc.map_err(ipc)?, &n($leaf)).map_err(ipc)?,
+                publ: ($open)(&$svc.map_err(ipc)?, &n($leaf)).map_err(ipc)?,
                 notify: match $event {
                     Some(ev) => Some(session::notifier(&ev.map_err(ipc)?, &n($leaf)).map_err(ipc)?),
                     None => None,
@@ -105,7 +112,14 @@ pub fn inbound(
     Ok(match role {
         Role::Plant => vec![
             chan!("torque", sess.torque(), Some(sess.torque_event()), false),
-            chan!("telemetry", sess.telemetry(), no_event(), false),
+            // Remote telemetry may be of any size up to the message's capacities.
+            chan!(
+                "telemetry",
+                sess.telemetry(),
+                no_event(),
+                false,
+                |svc, name| { session::telemetry_publisher(svc, name, MAX_TELEMETRY_VALUES) }
+            ),
             chan!("stats", sess.stats(), no_event(), false),
         ],
         Role::Controller => vec![
