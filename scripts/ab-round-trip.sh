@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A/B of the 4-joint loop's round trip: two hilo binaries, runs interleaved (A B A B …)
+# A/B of the 4-joint loop's round trip: two hilo binaries, runs interleaved (A B, B A, …)
 # so machine noise hits both alike; each run is `hilo run --lockstep --wait spin --pin`
 # with its own session, and its summary's round_trip_ns.p50/p99 are collected.
 #
@@ -19,7 +19,11 @@ dur=${4:-100}
 out=$(mktemp -d)
 echo "load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
 for i in $(seq 1 "$runs"); do
-  for side in A B; do
+  # A B, then B A, alternately: the second run of a round has an edge (measured: the
+  # same binary on both sides gave B/A 0.99 at p50 and 0.96–0.98 at p99 when A always
+  # ran first), which this cancels in the medians.
+  order="A B"; [ $((i % 2)) -eq 0 ] && order="B A"
+  for side in $order; do
     bin=$a; [ "$side" = B ] && bin=$b
     s="ab-$side-$i-$$"
     "$bin" run --lockstep --wait spin --pin --duration "$dur" --headless \
