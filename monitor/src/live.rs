@@ -18,7 +18,6 @@ use hilo_wire::messages::{
     MonitorBatch, PlantInfoMsg, StateMsg, StatsMsg, TelemetryMsg, TorqueMsg,
 };
 use hilo_wire::session::{self, Session, Sub, TelemetrySub, MONITOR_BUFFER, MONITOR_FEED_BUFFER};
-use hilo_wire::WireError;
 use shared::clock::now_ns;
 use shared::error::{HiloError, Result};
 use shared::report::MonitorReport;
@@ -327,13 +326,9 @@ impl Live {
                     )?;
                 }
                 let mut s = TelemetryMsg::zeroed();
-                loop {
-                    match session::receive_telemetry(telemetry, &mut s) {
-                        Ok(true) => {}
-                        // A sample that does not hold together is skipped.
-                        Err(WireError::Message { .. }) => continue,
-                        Ok(false) | Err(_) => break,
-                    }
+                // Samples that do not hold together are skipped.
+                let mut refused = session::Refused::default();
+                while let Ok(true) = session::next_telemetry(telemetry, &mut s, &mut refused) {
                     Self::take_telemetry(
                         &mut self.model,
                         &mut self.rec,

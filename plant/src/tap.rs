@@ -29,8 +29,7 @@ use hilo_wire::messages::{
     flags, MonitorBatch, PlantInfoMsg, StateMsg, TelemetryMsg, TorqueMsg, ValidPart, MONITOR_BATCH,
 };
 use hilo_wire::now_ns;
-use hilo_wire::session::{self, Pub, Session, TelemetrySub, TAP_TELEMETRY_BUFFER};
-use hilo_wire::WireError;
+use hilo_wire::session::{self, Pub, Refused, Session, TelemetrySub, TAP_TELEMETRY_BUFFER};
 use iceoryx2::port::update_connections::UpdateConnections;
 use rtrb::{Consumer, Producer, RingBuffer};
 use shared::error::{HiloError, Result};
@@ -163,8 +162,8 @@ impl Tap {
 struct Relay {
     feed: Pub<MonitorBatch>,
     telemetry: TelemetrySub,
-    /// A malformed telemetry sample was said (once).
-    refused_said: bool,
+    /// Telemetry samples refused (counts that do not hold together).
+    refused: Refused,
     estimate: Pub<TelemetryMsg>,
     info: Pub<PlantInfoMsg>,
     batch: MonitorBatch,
@@ -194,7 +193,7 @@ impl Relay {
             unlatched: None,
             last_torque_seq: None,
             last_telemetry_seq: None,
-            refused_said: false,
+            refused: Refused::default(),
             _sess: sess,
         };
         session::send(&relay.info, info)?;
@@ -255,19 +254,17 @@ impl Relay {
                 self.flush();
             }
             let k = self.batch.n_telemetry as usize;
-            match session::receive_telemetry(&self.telemetry, &mut self.batch.telemetry[k]) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e @ WireError::Message { .. }) => {
-                    if !self.refused_said {
-                        shared::say!(
-                            "plant: telemetry sample refused: {e} (further ones silently)"
-                        );
-                        self.refused_said = true;
-                    }
-                    continue;
-                }
-                Err(_) => break,
+            let before = self.refused.count;
+            let got = session::next_telemetry(
+                &self.telemetry,
+                &mut self.batch.telemetry[k],
+                &mut self.refused,
+            );
+            if let (0, Some(e)) = (before, self.refused.first) {
+                shared::say!("plant: telemetry sample refused: {e} (further ones silently)");
+            }
+            if !matches!(got, Ok(true)) {
+                break;
             }
             let t = &self.batch.telemetry[k];
             if t.n_theta > 0 {

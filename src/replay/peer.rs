@@ -203,8 +203,9 @@ fn send(p: &Ports, s: &mut StateMsg) -> Result<(), ReplayError> {
 
 fn drain_telemetry(p: &Ports, out: &mut BTreeMap<u64, Vec<f64>>) {
     let mut t = TelemetryMsg::zeroed();
-    // A sample that does not hold together (Err) ends this drain; the next one goes on.
-    while let Ok(true) = session::receive_telemetry(&p.telemetry, &mut t) {
+    // Samples that do not hold together are skipped.
+    let mut refused = session::Refused::default();
+    while let Ok(true) = session::next_telemetry(&p.telemetry, &mut t, &mut refused) {
         out.entry(t.seq).or_insert_with(|| t.theta_hat().to_vec());
     }
 }

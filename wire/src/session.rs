@@ -300,31 +300,38 @@ impl Session {
     where
         T: std::fmt::Debug + ZeroCopySend,
     {
-        let name = service_name(&self.name, leaf);
-        let svc_name = self.svc_name(&name)?;
         let sizes = Sizes {
             history,
             max_subscribers,
             max_buffer,
         };
-        let result = retry_creation_race(
-            || {
-                let b = self
-                    .node
-                    .service_builder(&svc_name)
-                    .publish_subscribe::<T>();
-                sizes.apply(b).open_or_create()
-            },
-            pubsub_retry,
-        );
         // SAFETY: `type_name` only returns the name the derive pinned; it reads nothing.
-        let type_name = unsafe { <T as ZeroCopySend>::type_name() };
-        opened(
-            result,
-            name,
-            (type_name, std::mem::size_of::<T>()),
-            max_subscribers,
-        )
+        let what = (
+            unsafe { <T as ZeroCopySend>::type_name() },
+            std::mem::size_of::<T>(),
+        );
+        self.open_pubsub(leaf, sizes, what, |b| {
+            sizes.apply(b.publish_subscribe::<T>()).open_or_create()
+        })
+    }
+
+    /// Open or create `leaf` with `open` (which picks the payload and header types and
+    /// applies `sizes`), waiting out creation races; `what` (type name, size) is what an
+    /// incompatible-type error says this binary speaks.
+    fn open_pubsub<F>(
+        &self,
+        leaf: &str,
+        sizes: Sizes,
+        what: (&'static str, usize),
+        open: impl Fn(
+            iceoryx2::service::builder::Builder<Svc>,
+        ) -> std::result::Result<F, PublishSubscribeOpenOrCreateError>,
+    ) -> Result<F> {
+        let name = service_name(&self.name, leaf);
+        let svc_name = self.svc_name(&name)?;
+        let result =
+            retry_creation_race(|| open(self.node.service_builder(&svc_name)), pubsub_retry);
+        opened(result, name, what, sizes.max_subscribers)
     }
 
     fn svc_name(&self, name: &str) -> Result<ServiceName> {
@@ -369,27 +376,20 @@ impl Session {
     /// with [`telemetry_publisher`], send with [`send_telemetry`], read with
     /// [`receive_telemetry`].
     pub fn telemetry(&self) -> Result<TelemetrySvc> {
-        let name = service_name(&self.name, "telemetry");
-        let svc_name = self.svc_name(&name)?;
         let sizes = Sizes {
             history: 1,
             max_subscribers: self.loop_subscribers,
             max_buffer: TAP_TELEMETRY_BUFFER,
         };
-        let result = retry_creation_race(
-            || {
-                let b = self.node.service_builder(&svc_name);
-                let b = b
-                    .publish_subscribe::<[f64]>()
-                    .user_header::<TelemetryHead>();
-                sizes.apply(b).open_or_create()
-            },
-            pubsub_retry,
-        );
         // SAFETY: `type_name` only returns the name the derive pinned; it reads nothing.
         let head = unsafe { <TelemetryHead as ZeroCopySend>::type_name() };
         let what = (head, std::mem::size_of::<TelemetryHead>());
-        opened(result, name, what, self.loop_subscribers)
+        self.open_pubsub("telemetry", sizes, what, |b| {
+            let b = b
+                .publish_subscribe::<[f64]>()
+                .user_header::<TelemetryHead>();
+            sizes.apply(b).open_or_create()
+        })
     }
     /// Latched: history 1, so a late joiner gets the plant's description.
     pub fn plant_info(&self) -> Result<PubSub<PlantInfoMsg>> {
@@ -700,9 +700,17 @@ pub fn send_telemetry(p: &TelemetryPub, msg: &TelemetryMsg) -> Result<usize> {
         .loan_slice_uninit(msg.packed_len())
         .map_err(|e| WireError::Send { source: e.into() })?;
     *sample.user_header_mut() = msg.head();
-    // The slice was loaned with `msg`'s length, so this writes every entry.
-    let written = msg.pack_values(sample.payload_mut());
-    debug_assert!(written, "loaned with msg.packed_len()");
+    // Loaned with `msg`'s length, so this writes every entry; checked all the same,
+    // since the `assume_init` below relies on it (an unsent sample goes back).
+    if !msg.pack_values(sample.payload_mut()) {
+        return Err(WireError::Message {
+            service: "telemetry",
+            source: crate::messages::MsgError::TelemetryLength {
+                expected: msg.packed_len(),
+                got: sample.payload().len(),
+            },
+        });
+    }
     // SAFETY: the header was written above and every entry of the slice by
     // `pack_values` (its length is the one loaned).
     let sample = unsafe { sample.assume_init() };
@@ -728,6 +736,35 @@ pub fn receive_telemetry(s: &TelemetrySub, out: &mut TelemetryMsg) -> Result<boo
         }
     })?;
     Ok(true)
+}
+
+/// Telemetry samples [`next_telemetry`] skipped because their counts did not hold
+/// together: how many, and why the first was refused.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct Refused {
+    pub count: u64,
+    pub first: Option<crate::messages::MsgError>,
+}
+
+/// The next telemetry sample that holds together into `out`, as [`receive_telemetry`]:
+/// `Ok(true)` if there was one, `Ok(false)` once the queue is empty. Samples whose
+/// counts do not hold together are taken off the queue and counted in `refused`; an
+/// observer (the tap, a monitor, replay, a gateway) goes on with the next one.
+#[inline]
+pub fn next_telemetry(
+    s: &TelemetrySub,
+    out: &mut TelemetryMsg,
+    refused: &mut Refused,
+) -> Result<bool> {
+    loop {
+        match receive_telemetry(s, out) {
+            Err(WireError::Message { source, .. }) => {
+                refused.count += 1;
+                refused.first.get_or_insert(source);
+            }
+            r => return r,
+        }
+    }
 }
 
 /// Publish a copy of `msg`; returns how many subscribers received it.

@@ -6,7 +6,6 @@ use std::time::Duration;
 
 use hilo_wire::messages::TelemetryMsg;
 use hilo_wire::session::{self, Sub, TelemetrySub};
-use hilo_wire::WireError;
 use zenoh::pubsub::Publisher;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
@@ -45,14 +44,11 @@ impl<T: Pod> Source<T> for Sub<T> {
 impl Source<TelemetryMsg> for TelemetrySub {
     fn next_msg(&self) -> Result<Option<TelemetryMsg>, String> {
         let mut t = TelemetryMsg::zeroed();
-        loop {
-            return match session::receive_telemetry(self, &mut t) {
-                Ok(true) => Ok(Some(t)),
-                Ok(false) => Ok(None),
-                // A sample that does not hold together is not forwarded.
-                Err(WireError::Message { .. }) => continue,
-                Err(e) => Err(e.to_string()),
-            };
+        // A sample that does not hold together is not forwarded.
+        let mut refused = session::Refused::default();
+        match session::next_telemetry(self, &mut t, &mut refused) {
+            Ok(got) => Ok(got.then_some(t)),
+            Err(e) => Err(e.to_string()),
         }
     }
 }
